@@ -1,0 +1,33 @@
+"""Closed-form analytical string models of the catenary, ASM1 and ASM2 (numpy/scipy only, no FMI).
+
+Equation numbers refer to the seed paper; see ``../shared/seed/NOTES.md`` for the clean
+restatement. Conventions: pantographs move in +x at speed v, xi = x - v t, point 1 leads at
+x = v t + L, point 2 trails at x = v t, a contact force F > 0 pushes the wire up.
+"""
+from ._checks import ParameterError
+from .dispersion import Poles, asm1_poles, dispersion_coefficients, labelled_poles, poles
+from .interference import (approximate_trailing_force, dynamic_stiffness, interference_coefficient,
+                           interference_phases, optimal_separations, wave_receptance_k2)
+from .parameters import (SEED_ASM2, ASM1Parameters, ASM2Parameters, critical_speed, kmh_to_ms,
+                         max_mean_contact_force, support_stiffness_from_vertical_stiffness,
+                         vertical_stiffness)
+from .profile import HeightProfile, ProfileError, harmonic_profile, read_profile, write_profile
+from .receptance import H11, H12, H21, displacement, receptances
+from .steady import (SteadyResult, contact_force_std, double_contact_forces, sigma_vs_speed,
+                     single_contact_force, steady_contact_forces)
+from .wavelength import fit_density, wavelength_v0
+
+__all__ = [
+    "ParameterError", "ProfileError",
+    "ASM1Parameters", "ASM2Parameters", "SEED_ASM2",
+    "support_stiffness_from_vertical_stiffness", "vertical_stiffness", "critical_speed",
+    "max_mean_contact_force", "kmh_to_ms",
+    "dispersion_coefficients", "Poles", "poles", "labelled_poles", "asm1_poles",
+    "displacement", "H11", "H12", "H21", "receptances",
+    "HeightProfile", "harmonic_profile", "read_profile", "write_profile",
+    "single_contact_force", "double_contact_forces", "contact_force_std", "SteadyResult",
+    "steady_contact_forces", "sigma_vs_speed",
+    "dynamic_stiffness", "wave_receptance_k2", "interference_coefficient",
+    "approximate_trailing_force", "optimal_separations", "interference_phases",
+    "wavelength_v0", "fit_density",
+]

@@ -1,0 +1,166 @@
+"""Initial contact-wire height over one span and its Fourier series (paper Eqs. 26-27).
+
+File format (text): two columns ``x [m]`` and ``z [m]`` separated by commas or whitespace,
+lines starting with ``#`` are comments. Samples are uniformly spaced over one span. The
+span length is read from a comment ``# span_length_m = 65`` when present, otherwise it is
+the number of samples times the spacing (endpoint excluded). If the header gives the span
+and the last sample lies one span after the first, that repeated sample is dropped.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._checks import ParameterError, require_positive
+
+__all__ = ["ProfileError", "HeightProfile", "read_profile", "write_profile", "harmonic_profile"]
+
+
+class ProfileError(ParameterError):
+    """The height-profile file or its samples cannot be used."""
+
+
+_SPAN_RE = re.compile(r"^#\s*span_length_m\s*[=:]\s*([-+0-9.eE]+)")
+
+
+@dataclass(frozen=True)
+class HeightProfile:
+    """Contact-wire height samples over one span of a periodic line.
+
+    Attributes
+    ----------
+    x : ndarray
+        Uniform sample positions [m], ``x[0] + j * span_length / N``.
+    z : ndarray
+        Heights [m].
+    span_length : float
+        Period of the line [m].
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    span_length: float
+
+    def __post_init__(self) -> None:
+        x = np.asarray(self.x, dtype=float)
+        z = np.asarray(self.z, dtype=float)
+        require_positive("span_length", self.span_length)
+        if x.ndim != 1 or x.shape != z.shape:
+            raise ProfileError(f"height profile: x and z must be 1-D of equal length "
+                               f"(got {x.shape} and {z.shape})")
+        if x.size < 4:
+            raise ProfileError(f"height profile: needs at least 4 samples over the span (got {x.size})")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
+            raise ProfileError("height profile: samples must be finite numbers")
+        dx = self.span_length / x.size
+        expected = x[0] + dx * np.arange(x.size)
+        if np.max(np.abs(x - expected)) > 1e-6 * self.span_length:
+            raise ProfileError(
+                f"height profile: samples must be uniformly spaced over one span of "
+                f"{self.span_length:g} m (spacing {dx:g} m, endpoint excluded)"
+            )
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "z", z)
+
+    @property
+    def mean(self) -> float:
+        """Z0, the mean height [m] (Eq. 26)."""
+        return float(self.z.mean())
+
+    def harmonics(self, n_max: int | None = None):
+        """Complex Fourier coefficients Z_n, n = 1..n_max (Eq. 26), and k_n = 2 pi n / span (Eq. 27).
+
+        With ``z(x) = Z0 + sum_n Re(Z_n exp(i k_n x))``. Returns ``(n, k_n, Z_n)``.
+        """
+        N = self.z.size
+        n_top = (N - 1) // 2  # below Nyquist, so every coefficient is a full cosine pair
+        if n_max is None:
+            n_max = n_top
+        if not 1 <= n_max <= n_top:
+            raise ProfileError(f"parameter 'n_max' must be in 1..{n_top} for {N} samples (got {n_max})")
+        n = np.arange(1, n_max + 1)
+        kn = 2.0 * np.pi * n / self.span_length
+        Zn = (2.0 / N) * np.exp(-1j * np.outer(kn, self.x)) @ self.z
+        return n, kn, Zn
+
+    def evaluate(self, x, n_max: int | None = None) -> np.ndarray:
+        """Height from the Fourier series at positions x [m] (periodic)."""
+        n, kn, Zn = self.harmonics(n_max)
+        x = np.asarray(x, dtype=float)
+        return self.mean + (Zn * np.exp(1j * x[..., None] * kn)).real.sum(axis=-1)
+
+
+def harmonic_profile(span_length: float, amplitudes: dict[int, complex], mean: float = 0.0,
+                     samples: int = 520) -> HeightProfile:
+    """A profile made of given harmonics: ``z = mean + sum Re(Z_n exp(i 2 pi n x / span))``."""
+    require_positive("span_length", span_length)
+    x = span_length * np.arange(samples) / samples
+    z = np.full(samples, float(mean))
+    for n, Z in amplitudes.items():
+        if int(n) < 1 or 2 * int(n) >= samples:
+            raise ProfileError(f"harmonic number must be in 1..{(samples - 1) // 2} (got {n})")
+        z += (complex(Z) * np.exp(2j * np.pi * int(n) * x / span_length)).real
+    return HeightProfile(x, z, span_length)
+
+
+def read_profile(path: str | Path, span_length: float | None = None) -> HeightProfile:
+    """Read a height profile file (format in the module docstring)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ProfileError(f"height profile '{path}' does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProfileError(f"height profile '{path}' cannot be read: {exc}") from None
+    header_span = None
+    rows = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("#"):
+            m = _SPAN_RE.match(s)
+            if m:
+                header_span = float(m.group(1))
+            continue
+        parts = [p for p in re.split(r"[,\s;]+", s) if p]
+        try:
+            vals = [float(p) for p in parts]
+        except ValueError:
+            if not rows:  # a column header line such as "x,z"
+                continue
+            raise ProfileError(f"height profile '{path}' line {lineno}: expected two numbers "
+                               f"'x z', got {s!r}") from None
+        if len(vals) != 2:
+            raise ProfileError(f"height profile '{path}' line {lineno}: expected two numbers "
+                               f"'x z', got {len(vals)}")
+        rows.append(vals)
+    if not rows:
+        raise ProfileError(f"height profile '{path}' holds no samples")
+    data = np.asarray(rows)
+    x, z = data[:, 0], data[:, 1]
+    span = span_length if span_length is not None else header_span
+    if span is None:
+        if x.size < 2:
+            raise ProfileError(f"height profile '{path}' needs at least 4 samples")
+        span = (x[-1] - x[0]) * x.size / (x.size - 1)
+    elif x.size > 1 and abs((x[-1] - x[0]) - span) <= 1e-6 * span:
+        x, z = x[:-1], z[:-1]
+    try:
+        return HeightProfile(x, z, float(span))
+    except ProfileError as exc:
+        raise ProfileError(f"{exc} in '{path}'") from None
+
+
+def write_profile(path: str | Path, profile: HeightProfile, comment: str = "") -> Path:
+    """Write a profile in the format that :func:`read_profile` reads."""
+    path = Path(path)
+    header = [f"span_length_m = {profile.span_length:.12g}", "x [m], z [m]"]
+    if comment:
+        header.insert(0, comment)
+    np.savetxt(path, np.column_stack([profile.x, profile.z]), delimiter=", ", fmt="%.17g",
+               header="\n".join(header), comments="# ")
+    return path

@@ -1,0 +1,276 @@
+"""The ``pcosim`` command line.
+
+    pcosim demo [--out DIR]                    the main job on built-in defaults
+    pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
+    pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
+    pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
+
+Bad input ends with a one-line message naming the parameter, its value and the valid
+range, and exit status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import catenary_model as cm
+import pantograph_model as pm
+
+__all__ = ["main", "build_parser"]
+
+
+def _cx(z) -> list[float]:
+    z = complex(z)
+    return [z.real, z.imag]
+
+
+def _add_string_options(p: argparse.ArgumentParser) -> None:
+    d = cm.SEED_ASM2
+    g = p.add_argument_group("ASM2 string (defaults: the paper's fitted values)")
+    g.add_argument("--tension", type=float, default=d.T, metavar="N", help=f"T [N] (default {d.T:g})")
+    g.add_argument("--support-stiffness", type=float, default=d.k, metavar="N_per_m2",
+                   help=f"k [N/m^2] (default {d.k:g})")
+    g.add_argument("--density", type=float, default=d.mu, metavar="KG_PER_M",
+                   help=f"mu [kg/m] (default {d.mu:g})")
+    g.add_argument("--alpha", type=float, default=d.alpha, metavar="A",
+                   help=f"Rayleigh alpha [1/s] (default {d.alpha:g})")
+    g.add_argument("--beta", type=float, default=d.beta, metavar="B",
+                   help=f"Rayleigh beta [s] (default {d.beta:g})")
+
+
+def _string_params(a) -> cm.ASM2Parameters:
+    names = {"T": "--tension", "k": "--support-stiffness", "mu": "--density",
+             "alpha": "--alpha", "beta": "--beta"}
+    try:
+        return cm.ASM2Parameters(T=a.tension, k=a.support_stiffness, mu=a.density,
+                                 alpha=a.alpha, beta=a.beta)
+    except cm.ParameterError as exc:
+        msg = str(exc)
+        for key, flag in names.items():
+            msg = msg.replace(f"parameter '{key}'", f"{flag} ({key})")
+        raise cm.ParameterError(msg) from None
+
+
+def _speed(a) -> float:
+    v = a.speed_kmh
+    if not np.isfinite(v) or v < 0:
+        raise cm.ParameterError(f"--speed-kmh must be >= 0 km/h (got {v:g})")
+    return v / 3.6
+
+
+def _cmd_receptance(a) -> int:
+    params = _string_params(a)
+    v = _speed(a)
+    if not np.isfinite(a.freq_hz):
+        raise cm.ParameterError(f"--freq-hz must be finite (got {a.freq_hz:g})")
+    if not np.isfinite(a.separation_m) or a.separation_m < 0:
+        raise cm.ParameterError(f"--separation-m must be >= 0 m (got {a.separation_m:g})")
+    omega = 2 * np.pi * a.freq_hz
+    p = cm.poles(omega, v, params)
+    h11, h12, h21 = cm.receptances(omega, v, a.separation_m, params)
+    kap = [k for k in p.kappa if np.isfinite(k)]
+    out = {
+        "speed_kmh": a.speed_kmh, "freq_hz": a.freq_hz, "separation_m": a.separation_m,
+        "parameters": params.to_dict(),
+        "poles": [_cx(k) for k in kap],
+        "H11": _cx(h11), "H12": _cx(h12), "H21": _cx(h21),
+        "units": {"poles": "1/m", "H": "m/N"},
+    }
+    if a.json:
+        print(json.dumps(out))
+    else:
+        print(f"ASM2 at {a.speed_kmh:g} km/h, {a.freq_hz:g} Hz, L = {a.separation_m:g} m")
+        for k in kap:
+            side = "ahead (Im<0)" if k.imag < 0 else "behind (Im>0)"
+            print(f"  pole {k.real:+.6e} {k.imag:+.6e}j 1/m   {side}")
+        for name in ("H11", "H12", "H21"):
+            z = complex(*out[name])
+            print(f"  {name} = {z.real:+.6e} {z.imag:+.6e}j m/N   |{name}| = {abs(z):.6e}")
+    return 0
+
+
+def _parse_harmonic(text: str):
+    parts = text.split(":")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        n = int(parts[0])
+        amp = float(parts[1]) * 1e-3
+        ph = np.deg2rad(float(parts[2])) if len(parts) == 3 else 0.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--harmonic must be N:AMPLITUDE_MM[:PHASE_DEG], e.g. 7:3.5:90 (got {text!r})") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"--harmonic number must be >= 1 (got {n})")
+    return n, amp * np.exp(1j * ph)
+
+
+def _profile(a) -> cm.HeightProfile:
+    if a.profile and a.harmonic:
+        raise cm.ParameterError("give either --profile FILE or --harmonic, not both")
+    if a.profile:
+        return cm.read_profile(a.profile, span_length=a.span_m)
+    if a.harmonic:
+        span = 65.0 if a.span_m is None else a.span_m
+        if not np.isfinite(span) or span <= 0:
+            raise cm.ParameterError(f"--span-m must be > 0 m (got {span:g})")
+        amps: dict[int, complex] = {}
+        for n, z in a.harmonic:
+            amps[n] = amps.get(n, 0) + z
+        return cm.harmonic_profile(span, amps, samples=max(520, 4 * max(amps) + 8))
+    raise cm.ParameterError("give the initial height: --profile FILE or --harmonic N:AMP_MM[:PHASE_DEG]")
+
+
+def _pantograph(a) -> pm.LumpedPantograph:
+    params = pm.PantographParameters.from_toml(a.pantograph) if a.pantograph else pm.SEED_PANTOGRAPH
+    return pm.LumpedPantograph(params)
+
+
+def _cmd_steady(a) -> int:
+    params = _string_params(a)
+    v = _speed(a)
+    if v <= 0:
+        raise cm.ParameterError(f"--speed-kmh must be > 0 km/h for a steady run (got {a.speed_kmh:g})")
+    if a.pantographs == 2:
+        if a.separation_m is None:
+            raise cm.ParameterError("--separation-m is required with --pantographs 2 (valid: > 0 m)")
+        if not np.isfinite(a.separation_m) or a.separation_m <= 0:
+            raise cm.ParameterError(f"--separation-m must be > 0 m for two pantographs (got {a.separation_m:g})")
+    if not np.isfinite(a.fmax_hz) or a.fmax_hz <= 0:
+        raise cm.ParameterError(f"--fmax-hz must be > 0 Hz (got {a.fmax_hz:g})")
+    profile = _profile(a)
+    Hp = _pantograph(a)
+    Fm = float(cm.max_mean_contact_force(a.speed_kmh)) if a.mean_force is None else a.mean_force
+    res = cm.steady_contact_forces(profile, v, params, Hp,
+                                   separation=a.separation_m if a.pantographs == 2 else None,
+                                   mean_force=Fm, f_max_hz=a.fmax_hz)
+    out = {
+        "speed_kmh": a.speed_kmh, "pantographs": a.pantographs,
+        "separation_m": a.separation_m if a.pantographs == 2 else None,
+        "mean_force_N": Fm, "f_max_hz": a.fmax_hz, "span_length_m": profile.span_length,
+        "parameters": params.to_dict(), "pantograph": Hp.params.to_dict(),
+        "statistics": res.statistics(),
+        "harmonics": [
+            {"n": int(n), "f_hz": float(w / (2 * np.pi)), "Z_m": _cx(z),
+             "F_N": [_cx(F) for F in res.F[:, j]]}
+            for j, (n, w, z) in enumerate(zip(res.n, res.omega, res.Z))
+        ],
+    }
+    if a.out:
+        out["files"] = _write_steady_outputs(Path(a.out), res, profile, out)
+    if a.json:
+        print(json.dumps(out))
+    else:
+        print(f"steady contact force, {a.pantographs} pantograph(s), {a.speed_kmh:g} km/h, "
+              f"F_m = {Fm:.1f} N, {len(res.n)} harmonics below {a.fmax_hz:g} Hz")
+        for s in out["statistics"]:
+            print(f"  {s['pantograph']:>8}: sigma = {s['std']:.3f} N, mean+3sigma = {s['stat_max']:.1f} N, "
+                  f"mean-3sigma = {s['stat_min']:.1f} N")
+        if a.out:
+            print(f"  wrote {', '.join(out['files'])} to {a.out}")
+    return 0
+
+
+def _write_steady_outputs(out: Path, res, profile, summary) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    x = np.linspace(0.0, 2 * profile.span_length, 2001)
+    t = x / res.speed
+    F = res.time_history(t)
+    header = "x_m," + ",".join(f"F_{lab}_N" for lab in res.labels)
+    np.savetxt(out / "contact_force.csv", np.column_stack([x, F.T]), delimiter=",",
+               header=header, comments="", fmt="%.9g")
+    fig, ax = plt.subplots(2, 1, figsize=(7, 5.5), layout="constrained", sharex=True)
+    ax[0].plot(x, 1e3 * profile.evaluate(x), color="k")
+    ax[0].set_ylabel("z0 [mm]")
+    ax[0].set_title(f"Steady contact force (ASM2), {res.speed * 3.6:g} km/h")
+    for lab, f, s in zip(res.labels, F, res.sigma):
+        ax[1].plot(x, f, label=f"{lab}: σ = {s:.2f} N")
+    ax[1].set_xlabel("position of the (trailing) pantograph x = v t [m]")
+    ax[1].set_ylabel(f"F [N], < {res.f_max_hz:g} Hz")
+    ax[1].legend(fontsize=8)
+    fig.savefig(out / "contact_force.png", dpi=120)
+    plt.close(fig)
+    (out / "steady.json").write_text(json.dumps(summary, indent=2))
+    return ["contact_force.csv", "contact_force.png", "steady.json"]
+
+
+def _cmd_demo(a) -> int:
+    from .analytic_demo import run_analytic_demo
+
+    out = Path(a.out)
+    s = run_analytic_demo(out)
+    f17 = s["fig17"]
+    print(f"analytic demo written to {out}/: {', '.join(s['figures'])}, summary.json")
+    print(f"  k from k_z = 2538.7 N/m: {s['support_stiffness_from_kz_2538.7']:.2f} N/m^2; "
+          f"v_c = {s['critical_speed_m_per_s']:.1f} m/s; lambda(10 Hz, v=0) = {s['wavelength_10Hz_v0_m']:.2f} m")
+    print("  L_min (Eq. 49) at 300 km/h, 10 Hz: " + ", ".join(f"{x:.1f}" for x in f17["L_min_eq49_m"])
+          + f" m (within {f17['max_gap_m']:.2f} m of the exact minima)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pcosim", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    demo = sub.add_parser("demo", help="run the main job on built-in defaults (now: the analytic demo)")
+    demo.add_argument("--out", default="results/demo", help="output folder (default results/demo)")
+    demo.set_defaults(func=_cmd_demo)
+
+    ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
+    asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")
+
+    rec = asub.add_parser("receptance", help="poles and receptances H11, H12, H21 at one (v, f, L)")
+    rec.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], >= 0")
+    rec.add_argument("--freq-hz", type=float, required=True, help="Omega/(2 pi) [Hz], any real value")
+    rec.add_argument("--separation-m", type=float, default=0.0, help="L [m], >= 0 (default 0)")
+    _add_string_options(rec)
+    rec.add_argument("--json", action="store_true", help="print one JSON object")
+    rec.set_defaults(func=_cmd_receptance)
+
+    st = asub.add_parser("steady", help="steady contact forces and sigma of one or two pantographs")
+    st.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], > 0")
+    st.add_argument("--profile", help="initial contact-wire height over one span (x [m], z [m] columns)")
+    st.add_argument("--harmonic", type=_parse_harmonic, action="append",
+                    metavar="N:AMP_MM[:PHASE_DEG]", help="a harmonic of the height instead of a file (repeatable)")
+    st.add_argument("--span-m", type=float, default=None,
+                    help="span length [m] (default: from the profile file, or 65 with --harmonic)")
+    st.add_argument("--pantographs", type=int, choices=(1, 2), default=1)
+    st.add_argument("--separation-m", type=float, default=None, help="L [m] > 0 between the pantographs")
+    st.add_argument("--mean-force", type=float, default=None,
+                    help="F_m [N] (default: 0.00097 v^2 + 70, Eq. 41); does not change sigma")
+    st.add_argument("--fmax-hz", type=float, default=20.0, help="harmonics kept, Omega_n < 2 pi fmax (default 20)")
+    st.add_argument("--pantograph", help="TOML file with a [pantograph] table (m, c, k, k_h); default: seed 3-mass")
+    _add_string_options(st)
+    st.add_argument("--out", help="also write contact_force.csv/.png and steady.json to this folder")
+    st.add_argument("--json", action="store_true", help="print one JSON object")
+    st.set_defaults(func=_cmd_steady)
+
+    ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
+    ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
+    ad.set_defaults(func=_cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (cm.ParameterError, pm.ParameterError) as exc:
+        print(f"pcosim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pcosim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

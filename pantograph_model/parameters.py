@@ -1,0 +1,81 @@
+"""Typed parameters of a lumped pantograph: a vertical chain of masses, head first (SI units)."""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ._checks import ParameterError, require
+
+__all__ = ["PantographParameters", "SEED_PANTOGRAPH"]
+
+
+@dataclass(frozen=True)
+class PantographParameters:
+    """A chain of ``n`` masses moving vertically, head first (paper Fig. 2a, Table A.5).
+
+    Spring ``k[i]`` and damper ``c[i]`` join mass ``i`` to mass ``i + 1``; the last pair joins
+    the lowest mass to the car roof. The contact with the wire is a penalty spring ``k_h``
+    on the head; the uplift ``F_static`` acts on the lowest mass.
+    """
+
+    m: tuple[float, ...] = (6.6, 5.8, 5.8)  # masses, head first [kg]
+    c: tuple[float, ...] = (0.0, 0.0, 70.0)  # dampers below each mass [N s/m]
+    k: tuple[float, ...] = (7000.0, 14100.0, 80.0)  # springs below each mass [N/m]
+    k_h: float = 50_000.0  # penalty contact stiffness [N/m]
+    F_static: float = 0.0  # static uplift on the lowest mass = mean contact force [N]
+    name: str = field(default="seed 3-mass pantograph", compare=False)
+
+    def __post_init__(self) -> None:
+        for attr in ("m", "c", "k"):
+            object.__setattr__(self, attr, tuple(float(x) for x in getattr(self, attr)))
+        n = len(self.m)
+        if n == 0:
+            raise ParameterError("parameter 'm' must list at least one mass (got none)")
+        for attr in ("c", "k"):
+            if len(getattr(self, attr)) != n:
+                raise ParameterError(
+                    f"parameter '{attr}' must have one value per mass ({n}), "
+                    f"got {len(getattr(self, attr))}"
+                )
+        for i in range(n):
+            require(f"m[{i}]", self.m[i], positive=True)
+            require(f"c[{i}]", self.c[i], positive=False)
+            require(f"k[{i}]", self.k[i], positive=False)
+        require("k_h", self.k_h, positive=True)
+        if not (self.F_static == self.F_static) or abs(self.F_static) == float("inf"):
+            raise ParameterError(f"parameter 'F_static' must be finite (got {self.F_static})")
+
+    @property
+    def n_masses(self) -> int:
+        return len(self.m)
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "m": list(self.m), "c": list(self.c), "k": list(self.k),
+                "k_h": self.k_h, "F_static": self.F_static}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "PantographParameters":
+        known = {"name", "m", "c", "k", "k_h", "F_static"}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ParameterError(
+                f"unknown pantograph key(s) {unknown}; valid keys are {sorted(known)}"
+            )
+        return cls(**data)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "PantographParameters":
+        """Read a table ``[pantograph]`` (or a top-level table) from a TOML file."""
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise ParameterError(f"pantograph file '{path}' does not exist") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"pantograph file '{path}' is not valid TOML: {exc}") from None
+        return cls.from_dict(data.get("pantograph", data))
+
+
+#: The paper's 3-mass pantograph (Table A.5), k_h = 50 kN/m.
+SEED_PANTOGRAPH = PantographParameters()

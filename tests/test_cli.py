@@ -1,0 +1,114 @@
+"""The pcosim command line: JSON outputs, the demo, and bad input (one line, exit 2)."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import catenary_model as cm
+from orchestrator.cli import main
+from pantograph_model import LumpedPantograph
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_receptance_json(capsys):
+    code, out, _ = run(capsys, "analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "10",
+                       "--separation-m", "25", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert set(d) >= {"poles", "H11", "H12", "H21"}
+    h = cm.receptances(2 * np.pi * 10, 300 / 3.6, 25.0, cm.SEED_ASM2)
+    for key, ref in zip(("H11", "H12", "H21"), h):
+        assert complex(*d[key]) == pytest.approx(complex(ref), rel=1e-14)
+    assert len(d["poles"]) == 3 and sum(p[1] < 0 for p in d["poles"]) == 1
+
+
+def test_receptance_custom_parameters_and_v0(capsys):
+    code, out, _ = run(capsys, "analytic", "receptance", "--speed-kmh", "0", "--freq-hz", "0",
+                       "--separation-m", "0", "--tension", "20000", "--support-stiffness", "40", "--json")
+    d = json.loads(out)
+    assert len(d["poles"]) == 2
+    assert complex(*d["H11"]) == pytest.approx(1 / (2 * np.sqrt(40 * 20000)), rel=1e-13)
+
+
+def test_steady_json_single_and_double(tmp_path, capsys):
+    prof = cm.harmonic_profile(65.0, {7: 3e-3, 8: 2e-3j, 2: 0.5e-3}, mean=5.3, samples=260)
+    path = cm.write_profile(tmp_path / "z0.txt", prof)
+    code, out, _ = run(capsys, "analytic", "steady", "--speed-kmh", "250", "--profile", str(path), "--json")
+    d = json.loads(out)
+    ref = cm.steady_contact_forces(prof, 250 / 3.6, cm.SEED_ASM2, LumpedPantograph())
+    assert d["statistics"][0]["std"] == pytest.approx(ref.sigma[0], rel=1e-12)
+    assert d["mean_force_N"] == pytest.approx(0.00097 * 250**2 + 70)
+    code, out, _ = run(capsys, "analytic", "steady", "--speed-kmh", "250", "--profile", str(path),
+                       "--pantographs", "2", "--separation-m", "25", "--json", "--out", str(tmp_path / "o"))
+    d = json.loads(out)
+    ref = cm.steady_contact_forces(prof, 250 / 3.6, cm.SEED_ASM2, LumpedPantograph(), separation=25.0)
+    assert [s["std"] for s in d["statistics"]] == pytest.approx(list(ref.sigma), rel=1e-12)
+    for f in ("contact_force.csv", "contact_force.png", "steady.json"):
+        assert (tmp_path / "o" / f).stat().st_size > 0
+
+
+def test_steady_with_harmonics_and_text_output(capsys):
+    code, out, _ = run(capsys, "analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3",
+                       "--harmonic", "8:2.5:90")
+    assert code == 0 and "sigma =" in out
+
+
+def test_demo_writes_figures_and_summary(tmp_path, capsys):
+    code, out, _ = run(capsys, "demo", "--out", str(tmp_path))
+    assert code == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    for f in s["figures"]:
+        assert (tmp_path / f).stat().st_size > 10_000
+    assert s["support_stiffness_from_kz_2538.7"] == pytest.approx(51.15, abs=0.005)
+    assert s["fig17"]["max_gap_m"] < 0.5
+
+
+BAD = [
+    (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "10", "--tension", "-5"],
+     "--tension (T) must be > 0 (got -5)"),
+    (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "10", "--density", "0"],
+     "--density (mu) must be > 0 (got 0)"),
+    (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "10", "--support-stiffness", "-1"],
+     "--support-stiffness (k) must be > 0 (got -1)"),
+    (["analytic", "receptance", "--speed-kmh", "-10", "--freq-hz", "10"], "--speed-kmh must be >= 0 km/h (got -10)"),
+    (["analytic", "steady", "--speed-kmh", "300", "--profile", "/no/such/file.txt"], "does not exist"),
+    (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--pantographs", "2",
+      "--separation-m", "0"], "--separation-m must be > 0 m for two pantographs (got 0)"),
+    (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--pantographs", "2"],
+     "--separation-m is required"),
+    (["analytic", "steady", "--speed-kmh", "300"], "give the initial height"),
+]
+
+
+@pytest.mark.parametrize("argv,message", BAD)
+def test_bad_input_one_line_exit_2(argv, message, capsys):
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert message in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_malformed_profile_file(tmp_path, capsys):
+    p = tmp_path / "z.txt"
+    p.write_text("0 5.3\n1 5.3\nhello world\n")
+    code, _, err = run(capsys, "analytic", "steady", "--speed-kmh", "300", "--profile", str(p))
+    assert code == 2 and "line 3" in err and err.count("\n") == 1
+
+
+def test_console_script_exit_status(tmp_path):
+    """The installed entry point (as a user runs it) exits 2 on bad input, 0 otherwise."""
+    cmd = [sys.executable, "-m", "orchestrator.cli", "analytic", "receptance", "--speed-kmh", "300",
+           "--freq-hz", "10"]
+    ok = subprocess.run(cmd + ["--json"], capture_output=True, text=True)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["H11"]
+    bad = subprocess.run(cmd + ["--tension", "-5"], capture_output=True, text=True)
+    assert bad.returncode == 2 and bad.stderr.strip().endswith("(got -5)")
+    usage = subprocess.run(cmd[:4], capture_output=True, text=True)
+    assert usage.returncode == 2

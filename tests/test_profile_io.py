@@ -1,0 +1,50 @@
+"""Height-profile files: round trip and clear errors."""
+import numpy as np
+import pytest
+
+import catenary_model as cm
+
+
+def test_round_trip(tmp_path):
+    prof = cm.harmonic_profile(65.0, {7: 3e-3, 8: 2e-3j}, mean=5.3, samples=130)
+    path = cm.write_profile(tmp_path / "z0.txt", prof, comment="test")
+    back = cm.read_profile(path)
+    assert back.span_length == 65.0
+    assert np.allclose(back.z, prof.z, rtol=0, atol=1e-11)
+    assert np.allclose(back.harmonics()[2], prof.harmonics()[2], atol=1e-11)
+
+
+def test_endpoint_included_with_header(tmp_path):
+    x = np.linspace(0, 65, 131)
+    z = 5.3 + 1e-3 * np.cos(2 * np.pi * 7 * x / 65)
+    p = tmp_path / "z.csv"
+    p.write_text("# span_length_m = 65\nx,z\n" + "\n".join(f"{a},{b}" for a, b in zip(x, z)))
+    prof = cm.read_profile(p)
+    assert prof.z.size == 130
+    assert prof.harmonics()[2][6] == pytest.approx(1e-3, abs=1e-12)
+
+
+def test_span_inferred_without_header(tmp_path):
+    x = 65.0 * np.arange(100) / 100
+    p = tmp_path / "z.txt"
+    p.write_text("\n".join(f"{a} {5.3}" for a in x))
+    assert cm.read_profile(p).span_length == pytest.approx(65.0)
+
+
+@pytest.mark.parametrize("text,match", [
+    ("", "no samples"),
+    ("0 1\n1 2\nfoo bar\n", "line 3"),
+    ("0 1 2\n", "expected two numbers"),
+    ("0 5.3\n1 5.3\n3 5.3\n4 5.3\n5 5.3\n", "uniformly spaced"),
+    ("0 5.3\n1 nan\n2 5.3\n3 5.3\n", "finite"),
+])
+def test_malformed_files(tmp_path, text, match):
+    p = tmp_path / "bad.txt"
+    p.write_text(text)
+    with pytest.raises(cm.ProfileError, match=match):
+        cm.read_profile(p)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(cm.ProfileError, match="does not exist"):
+        cm.read_profile(tmp_path / "nope.txt")
