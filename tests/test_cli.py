@@ -112,3 +112,15 @@ def test_console_script_exit_status(tmp_path):
     assert bad.returncode == 2 and bad.stderr.strip().endswith("(got -5)")
     usage = subprocess.run(cmd[:4], capture_output=True, text=True)
     assert usage.returncode == 2
+
+
+@pytest.mark.parametrize("argv", [
+    ["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7x3"],
+    ["analytic", "receptance", "--speed-kmh", "abc", "--freq-hz", "1"],
+    [],
+])
+def test_usage_errors_one_line_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and err.count("\n") == 1 and "--help" in err

@@ -15,8 +15,11 @@ def _mp_roots(omega, v, params):
     coeffs = [mpmath.mpc(c) for c in (lam, eta, tau, sig)]
     if lam == 0:
         coeffs = coeffs[1:]
-    return sorted((complex(r) for r in mpmath.polyroots(coeffs, maxsteps=400, extraprec=400)),
-                  key=lambda z: (z.imag, z.real))
+    try:  # mpmath >= 1.4 wants ascending powers
+        roots = mpmath.polyroots(coeffs[::-1], maxsteps=400, extraprec=400, asc=True)
+    except TypeError:
+        roots = mpmath.polyroots(coeffs, maxsteps=400, extraprec=400)
+    return sorted((complex(r) for r in roots), key=lambda z: (z.imag, z.real))
 
 
 @pytest.mark.parametrize("v", [0.0, 1e-9, 1e-6, 1e-3, 0.5, 30.0, 83.3, 97.2, 146.0, 250.0])
