@@ -12,10 +12,17 @@ For a load ``F exp(i Omega t) delta(x - v t)`` the steady response is
     sig = k + i c Omega - mu Omega^2
 
 The paper gives Cardano's formulas for the three roots (Eqs. 9-11). They cancel badly when
-``lam`` is small (one root goes to infinity as v -> 0), so the roots here come from the
-eigenvalues of the balanced companion matrix, polished by Newton steps on D itself; at
-``lam = 0`` (v = 0, or ASM1) the polynomial is quadratic (Eq. 34) and a cancellation-free
-quadratic formula is used. Roots are classified by the sign of their imaginary part only.
+``lam`` is small (one root goes to infinity as v -> 0). Here, with q the roots of the
+quadratic ``eta k^2 + tau k + sig`` (a cancellation-free formula; Eq. 34 at v = 0) and
+``eps = |lam q| / |eta|``:
+
+- eps = 0 (v = 0, ASM1) or eps < 1e-15: the quadratic's two roots; the third root's share
+  of any receptance is below round-off;
+- eps < 1e-2: the two small roots by Newton on D from q, the large one by Vieta
+  (sum of roots = -eta/lam);
+- otherwise: eigenvalues of the balanced companion matrix polished by Newton on D.
+
+Roots are classified by the sign of their imaginary part only.
 """
 from __future__ import annotations
 
@@ -53,11 +60,17 @@ def dispersion_coefficients(omega, v, params: StringParameters):
         raise ParameterError("parameter 'omega' must be finite")
     omega, v = np.broadcast_arrays(omega, v)
     T, k, mu, c, beta = params.T, params.k, params.mu, params.c, params.beta
-    lam = 1j * beta * T * v
-    eta = T - mu * v**2 + 1j * beta * T * omega
-    tau = 1j * c * v - 2.0 * mu * omega * v
-    sig = k + 1j * c * omega - mu * omega**2
-    return lam.astype(complex), eta.astype(complex), tau.astype(complex), sig.astype(complex)
+    with np.errstate(over="ignore", invalid="ignore"):
+        lam = 1j * beta * T * v
+        eta = T - mu * v**2 + 1j * beta * T * omega
+        tau = 1j * c * v - 2.0 * mu * omega * v
+        sig = k + 1j * c * omega - mu * omega**2
+    out = tuple(np.asarray(x, dtype=complex) for x in (lam, eta, tau, sig))
+    if not all(np.all(np.isfinite(x)) for x in out):
+        raise ParameterError(
+            f"the dispersion coefficients overflow: |omega| up to {np.max(np.abs(omega)):g} rad/s "
+            f"and v up to {np.max(v):g} m/s are out of range for these string parameters")
+    return out
 
 
 @dataclass(frozen=True)
@@ -98,6 +111,16 @@ def _quadratic_roots(a, b, c):
     return r1, r2
 
 
+def _horner_newton(r, a3, a2, a1, a0, steps):
+    for _ in range(steps):
+        f = ((a3 * r + a2) * r + a1) * r + a0
+        df = (3.0 * a3 * r + 2.0 * a2) * r + a1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(df != 0, f / df, 0.0)
+        r = r - np.where(np.isfinite(step), step, 0.0)
+    return r
+
+
 def _cubic_roots(lam, eta, tau, sig):
     """Roots of lam x^3 + eta x^2 + tau x + sig, lam != 0, arrays of shape (n,)."""
     n = lam.shape[0]
@@ -109,13 +132,16 @@ def _cubic_roots(lam, eta, tau, sig):
     comp[:, 2, 1] = 1.0
     r = np.linalg.eigvals(comp)  # LAPACK zgeev balances the matrix first
     a3, a2, a1, a0 = (x[:, None] for x in (lam, eta, tau, sig))
-    for _ in range(_NEWTON_STEPS):
-        f = ((a3 * r + a2) * r + a1) * r + a0
-        df = (3.0 * a3 * r + 2.0 * a2) * r + a1
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.where(df != 0, f / df, 0.0)
-        r = r - step
-    return r
+    return _horner_newton(r, a3, a2, a1, a0, _NEWTON_STEPS)
+
+
+def _perturbed_roots(lam, eta, tau, sig, q1, q2):
+    """Roots when lam is small (eps = |lam q| / |eta| < 1e-2): the two small roots by Newton
+    on the cubic from the quadratic's roots q1, q2, the large one by Vieta."""
+    a3, a2, a1, a0 = (x[:, None] for x in (lam, eta, tau, sig))
+    small = _horner_newton(np.stack([q1, q2], axis=1), a3, a2, a1, a0, 6)
+    big = -eta / lam - small[:, 0] - small[:, 1]
+    return np.column_stack([small, big])
 
 
 def poles(omega, v, params: StringParameters) -> Poles:
@@ -131,18 +157,31 @@ def poles(omega, v, params: StringParameters) -> Poles:
     kappa = np.full((n, 3), np.nan + 1j * np.nan)
     dD = np.full((n, 3), np.nan + 1j * np.nan)
 
-    quad = lam == 0
+    # The quadratic eta k^2 + tau k + sig (lam = 0) and how far lam moves its roots:
+    # eps = |lam q| / |eta|. Below 1e-15 the third root's share of any receptance is below
+    # round-off and it is dropped; below 1e-2 the small roots are perturbed quadratic roots.
+    q1, q2 = _quadratic_roots(eta, tau, sig)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        eps = np.abs(lam) * np.maximum(np.abs(q1), np.abs(q2)) / np.abs(eta)
+    eps = np.where(lam == 0, 0.0, np.where(np.isfinite(eps), eps, np.inf))
+    quad = eps < 1e-15
     if np.any(quad):
-        r1, r2 = _quadratic_roots(eta[quad], tau[quad], sig[quad])
+        r1, r2 = q1[quad], q2[quad]
         kappa[quad, 0], kappa[quad, 1] = r1, r2
         dD[quad, 0] = eta[quad] * (r1 - r2)
         dD[quad, 1] = eta[quad] * (r2 - r1)
-    cub = ~quad
-    if np.any(cub):
-        r = _cubic_roots(lam[cub], eta[cub], tau[cub], sig[cub])
-        kappa[cub] = r
-        l = lam[cub][:, None]
-        dD[cub] = l * (r - np.roll(r, 1, axis=1)) * (r - np.roll(r, 2, axis=1))
+    pert = (~quad) & (eps < 1e-2)
+    full = ~(quad | pert)
+    for mask, solver in ((pert, "pert"), (full, "eig")):
+        if not np.any(mask):
+            continue
+        if solver == "pert":
+            r = _perturbed_roots(lam[mask], eta[mask], tau[mask], sig[mask], q1[mask], q2[mask])
+        else:
+            r = _cubic_roots(lam[mask], eta[mask], tau[mask], sig[mask])
+        kappa[mask] = r
+        l = lam[mask][:, None]
+        dD[mask] = l * (r - np.roll(r, 1, axis=1)) * (r - np.roll(r, 2, axis=1))
 
     im = kappa.imag
     exists = np.isfinite(kappa)

@@ -2,9 +2,12 @@
 
 File format (text): two columns ``x [m]`` and ``z [m]`` separated by commas or whitespace,
 lines starting with ``#`` are comments. Samples are uniformly spaced over one span. The
-span length is read from a comment ``# span_length_m = 65`` when present, otherwise it is
-the number of samples times the spacing (endpoint excluded). If the header gives the span
-and the last sample lies one span after the first, that repeated sample is dropped.
+span length is read from a comment ``# span_length_m = 65`` when present; if the last sample
+then lies one span after the first, that repeated sample is dropped. Without the comment,
+a last sample equal to the first (to 1e-6 of the peak-to-peak height) is taken as the
+repeated endpoint and the span is ``x[-1] - x[0]``; otherwise the span is the number of
+samples times the spacing (endpoint excluded). The spacing may deviate from uniform by 1 %
+of a step (rounded positions); the Fourier sums use the actual positions.
 """
 from __future__ import annotations
 
@@ -57,7 +60,7 @@ class HeightProfile:
             raise ProfileError("height profile: samples must be finite numbers")
         dx = self.span_length / x.size
         expected = x[0] + dx * np.arange(x.size)
-        if np.max(np.abs(x - expected)) > 1e-6 * self.span_length:
+        if np.max(np.abs(x - expected)) > 1e-2 * dx:
             raise ProfileError(
                 f"height profile: samples must be uniformly spaced over one span of "
                 f"{self.span_length:g} m (spacing {dx:g} m, endpoint excluded)"
@@ -124,7 +127,11 @@ def read_profile(path: str | Path, span_length: float | None = None) -> HeightPr
         if s.startswith("#"):
             m = _SPAN_RE.match(s)
             if m:
-                header_span = float(m.group(1))
+                try:
+                    header_span = float(m.group(1))
+                except ValueError:
+                    raise ProfileError(f"height profile '{path}' line {lineno}: span_length_m "
+                                       f"must be a number (got {m.group(1)!r})") from None
             continue
         parts = [p for p in re.split(r"[,\s;]+", s) if p]
         try:
@@ -143,12 +150,19 @@ def read_profile(path: str | Path, span_length: float | None = None) -> HeightPr
     data = np.asarray(rows)
     x, z = data[:, 0], data[:, 1]
     span = span_length if span_length is not None else header_span
+    if x.size < 4:
+        raise ProfileError(f"height profile '{path}' needs at least 4 samples over the span "
+                           f"(got {x.size})")
     if span is None:
-        if x.size < 2:
-            raise ProfileError(f"height profile '{path}' needs at least 4 samples")
-        span = (x[-1] - x[0]) * x.size / (x.size - 1)
-    elif x.size > 1 and abs((x[-1] - x[0]) - span) <= 1e-6 * span:
+        if abs(z[-1] - z[0]) <= 1e-6 * np.ptp(z) + 1e-15 * abs(z[0]):  # repeated endpoint
+            span = x[-1] - x[0]
+            x, z = x[:-1], z[:-1]
+        else:
+            span = (x[-1] - x[0]) * x.size / (x.size - 1)
+    elif abs((x[-1] - x[0]) - span) <= 1e-2 * span / (x.size - 1):
         x, z = x[:-1], z[:-1]
+    if not (np.isfinite(span) and span > 0):
+        raise ProfileError(f"height profile '{path}': the span length must be > 0 m (got {span:g})")
     try:
         return HeightProfile(x, z, float(span))
     except ProfileError as exc:

@@ -42,8 +42,7 @@ def displacement(xi, omega, v, params: StringParameters) -> np.ndarray:
     omega, v : array_like
         Load frequency [rad/s] and speed [m/s], broadcast with ``xi``.
     """
-    xi, omega, v = np.broadcast_arrays(np.asarray(xi, float), np.asarray(omega, float),
-                                       np.asarray(v, float))
+    # roots once per (omega, v); xi broadcasts against their shape
     return _residue_sum(poles(omega, v, params), xi)
 
 

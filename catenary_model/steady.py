@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-from ._checks import ParameterError, require_nonnegative, require_positive
+from ._checks import ParameterError, require_positive
 from .dispersion import StringParameters
 from .profile import HeightProfile
 from .receptance import H11 as _H11
@@ -176,22 +176,29 @@ def sigma_vs_speed(profile: HeightProfile, speeds, params: StringParameters, Hp:
     Returns an array of shape (n_pantographs, n_speeds) [N].
     """
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
-    if np.any(speeds <= 0):
-        raise ParameterError(f"parameter 'speed' must be > 0 m/s (got {speeds[speeds <= 0][0]:g})")
+    if np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
+        bad = speeds[~np.isfinite(speeds) | (speeds <= 0)][0]
+        raise ParameterError(f"parameter 'speed' must be > 0 m/s (got {bad:g})")
+    require_positive("f_max_hz", f_max_hz)
+    if separation is not None:
+        require_positive("separation", separation)
     n, kn, Z = profile.harmonics()
+    if kn[-1] * speeds.max() < 2.0 * np.pi * f_max_hz:
+        raise ParameterError(
+            f"the height profile has {profile.z.size} samples: too few to resolve harmonics up "
+            f"to {f_max_hz:g} Hz at {speeds.max() * 3.6:g} km/h")
     cols = kn * speeds.min() < 2.0 * np.pi * f_max_hz  # harmonics below f_max at some speed
     if not np.any(cols):
         raise ParameterError(f"no harmonic of the profile lies below {f_max_hz:g} Hz at these speeds")
     kn, Z = kn[cols], Z[cols]
     omega = speeds[:, None] * kn[None, :]
     keep = omega < 2.0 * np.pi * f_max_hz
-    om = np.where(keep, omega, 0.0)  # unused entries are evaluated at 0 then masked out
+    om = np.where(keep, omega, omega[:, :1])  # unused entries: a kept frequency, masked out below
     Zb = np.broadcast_to(Z, om.shape)
     v = speeds[:, None]
     if separation is None:
         F = single_contact_force(Zb, om, v, params, Hp)[None]
     else:
-        require_nonnegative("separation", separation)
         F = np.stack(double_contact_forces(Zb, om, v, separation, params, Hp))
     F = np.where(keep, F, 0.0)
     return np.sqrt(0.5 * np.sum(np.abs(F) ** 2, axis=-1))

@@ -42,9 +42,18 @@ def _add_string_options(p: argparse.ArgumentParser) -> None:
                    help=f"Rayleigh beta [s] (default {d.beta:g})")
 
 
+#: Upper ends of the ranges the command line accepts (far beyond any catenary).
+_STRING_LIMITS = {"tension": 1e8, "support_stiffness": 1e8, "density": 1e4, "alpha": 1e3, "beta": 1.0}
+
+
 def _string_params(a) -> cm.ASM2Parameters:
     names = {"T": "--tension", "k": "--support-stiffness", "mu": "--density",
              "alpha": "--alpha", "beta": "--beta"}
+    for attr, top in _STRING_LIMITS.items():
+        val = getattr(a, attr)
+        if np.isfinite(val) and val > top:
+            flag = "--" + attr.replace("_", "-")
+            raise cm.ParameterError(f"{flag} must be at most {top:g} (got {val:g})")
     try:
         return cm.ASM2Parameters(T=a.tension, k=a.support_stiffness, mu=a.density,
                                  alpha=a.alpha, beta=a.beta)
@@ -55,24 +64,33 @@ def _string_params(a) -> cm.ASM2Parameters:
         raise cm.ParameterError(msg) from None
 
 
+MAX_SPEED_KMH = 2000.0  # far beyond any train; keeps the polynomial coefficients finite
+MAX_FREQ_HZ = 1.0e5
+MAX_HARMONIC = 20_000
+
+
 def _speed(a) -> float:
     v = a.speed_kmh
-    if not np.isfinite(v) or v < 0:
-        raise cm.ParameterError(f"--speed-kmh must be >= 0 km/h (got {v:g})")
+    if not np.isfinite(v) or v < 0 or v > MAX_SPEED_KMH:
+        raise cm.ParameterError(f"--speed-kmh must be in [0, {MAX_SPEED_KMH:g}] km/h (got {v:g})")
     return v / 3.6
 
 
 def _cmd_receptance(a) -> int:
     params = _string_params(a)
     v = _speed(a)
-    if not np.isfinite(a.freq_hz):
-        raise cm.ParameterError(f"--freq-hz must be finite (got {a.freq_hz:g})")
+    if not np.isfinite(a.freq_hz) or abs(a.freq_hz) > MAX_FREQ_HZ:
+        raise cm.ParameterError(f"--freq-hz must be in [-{MAX_FREQ_HZ:g}, {MAX_FREQ_HZ:g}] Hz "
+                                f"(got {a.freq_hz:g})")
     if not np.isfinite(a.separation_m) or a.separation_m < 0:
         raise cm.ParameterError(f"--separation-m must be >= 0 m (got {a.separation_m:g})")
     omega = 2 * np.pi * a.freq_hz
     p = cm.poles(omega, v, params)
     h11, h12, h21 = cm.receptances(omega, v, a.separation_m, params)
     kap = [k for k in p.kappa if np.isfinite(k)]
+    if not all(np.isfinite(complex(h)) for h in (h11, h12, h21)):
+        raise cm.ParameterError("the receptances are not finite: the inputs are out of the "
+                                "model's numerical range")
     out = {
         "speed_kmh": a.speed_kmh, "freq_hz": a.freq_hz, "separation_m": a.separation_m,
         "parameters": params.to_dict(),
@@ -81,7 +99,7 @@ def _cmd_receptance(a) -> int:
         "units": {"poles": "1/m", "H": "m/N"},
     }
     if a.json:
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
     else:
         print(f"ASM2 at {a.speed_kmh:g} km/h, {a.freq_hz:g} Hz, L = {a.separation_m:g} m")
         for k in kap:
@@ -104,8 +122,11 @@ def _parse_harmonic(text: str):
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"--harmonic must be N:AMPLITUDE_MM[:PHASE_DEG], e.g. 7:3.5:90 (got {text!r})") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"--harmonic number must be >= 1 (got {n})")
+    if not 1 <= n <= MAX_HARMONIC:
+        raise argparse.ArgumentTypeError(f"--harmonic number must be in 1..{MAX_HARMONIC} (got {n})")
+    if not (np.isfinite(amp) and abs(amp) <= 1.0 and np.isfinite(ph)):
+        raise argparse.ArgumentTypeError(
+            f"--harmonic amplitude must be finite and at most 1000 mm, phase finite (got {text!r})")
     return n, amp * np.exp(1j * ph)
 
 
@@ -121,7 +142,13 @@ def _profile(a) -> cm.HeightProfile:
         amps: dict[int, complex] = {}
         for n, z in a.harmonic:
             amps[n] = amps.get(n, 0) + z
-        return cm.harmonic_profile(span, amps, samples=max(520, 4 * max(amps) + 8))
+        v = max(a.speed_kmh / 3.6, 1e-9)
+        needed = 2 * a.fmax_hz * span / v + 8  # every harmonic below fmax resolved
+        if needed > 2e6:
+            raise cm.ParameterError(f"--speed-kmh {a.speed_kmh:g} is too low for harmonics of a "
+                                    f"{span:g} m span up to {a.fmax_hz:g} Hz (valid: > "
+                                    f"{2 * a.fmax_hz * span / 2e6 * 3.6:.3g} km/h)")
+        return cm.harmonic_profile(span, amps, samples=int(max(520, 4 * max(amps) + 8, needed)))
     raise cm.ParameterError("give the initial height: --profile FILE or --harmonic N:AMP_MM[:PHASE_DEG]")
 
 
@@ -140,8 +167,10 @@ def _cmd_steady(a) -> int:
             raise cm.ParameterError("--separation-m is required with --pantographs 2 (valid: > 0 m)")
         if not np.isfinite(a.separation_m) or a.separation_m <= 0:
             raise cm.ParameterError(f"--separation-m must be > 0 m for two pantographs (got {a.separation_m:g})")
-    if not np.isfinite(a.fmax_hz) or a.fmax_hz <= 0:
-        raise cm.ParameterError(f"--fmax-hz must be > 0 Hz (got {a.fmax_hz:g})")
+    if not np.isfinite(a.fmax_hz) or a.fmax_hz <= 0 or a.fmax_hz > MAX_FREQ_HZ:
+        raise cm.ParameterError(f"--fmax-hz must be in (0, {MAX_FREQ_HZ:g}] Hz (got {a.fmax_hz:g})")
+    if a.mean_force is not None and not np.isfinite(a.mean_force):
+        raise cm.ParameterError(f"--mean-force must be a finite force in N (got {a.mean_force:g})")
     profile = _profile(a)
     Hp = _pantograph(a)
     Fm = float(cm.max_mean_contact_force(a.speed_kmh)) if a.mean_force is None else a.mean_force
@@ -160,10 +189,13 @@ def _cmd_steady(a) -> int:
             for j, (n, w, z) in enumerate(zip(res.n, res.omega, res.Z))
         ],
     }
+    if not np.all(np.isfinite(res.F)):
+        raise cm.ParameterError("the contact forces are not finite: the inputs are out of the "
+                                "model's numerical range")
     if a.out:
-        out["files"] = _write_steady_outputs(Path(a.out), res, profile, out)
+        out["files"] = _write_steady_outputs(_out_dir(a.out), res, profile, out)
     if a.json:
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
     else:
         print(f"steady contact force, {a.pantographs} pantograph(s), {a.speed_kmh:g} km/h, "
               f"F_m = {Fm:.1f} N, {len(res.n)} harmonics below {a.fmax_hz:g} Hz")
@@ -175,12 +207,22 @@ def _cmd_steady(a) -> int:
     return 0
 
 
+def _out_dir(path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise cm.ParameterError(f"--out '{out}' exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cm.ParameterError(f"--out '{out}' cannot be created: {exc.strerror}") from None
+    return out
+
+
 def _write_steady_outputs(out: Path, res, profile, summary) -> list[str]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out.mkdir(parents=True, exist_ok=True)
     x = np.linspace(0.0, 2 * profile.span_length, 2001)
     t = x / res.speed
     F = res.time_history(t)
@@ -205,7 +247,7 @@ def _write_steady_outputs(out: Path, res, profile, summary) -> list[str]:
 def _cmd_demo(a) -> int:
     from .analytic_demo import run_analytic_demo
 
-    out = Path(a.out)
+    out = _out_dir(a.out)
     s = run_analytic_demo(out)
     f17 = s["fig17"]
     print(f"analytic demo written to {out}/: {', '.join(s['figures'])}, summary.json")
@@ -270,9 +312,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with np.errstate(all="ignore"):  # numerical range problems are reported, not warned
+            return int(args.func(args) or 0)
     except (cm.ParameterError, pm.ParameterError) as exc:
         print(f"pcosim: error: {exc}", file=sys.stderr)
+        return 2
+    except (ValueError, TypeError, OSError, np.linalg.LinAlgError, MemoryError) as exc:
+        if isinstance(exc, BrokenPipeError):  # e.g. `pcosim ... | head`
+            sys.stderr.close()
+            return 0
+        # Anything not anticipated above is still the input's fault, never a traceback.
+        print(f"pcosim: error: {type(exc).__name__}: {exc}".splitlines()[0], file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("pcosim: interrupted", file=sys.stderr)

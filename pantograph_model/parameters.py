@@ -28,7 +28,11 @@ class PantographParameters:
 
     def __post_init__(self) -> None:
         for attr in ("m", "c", "k"):
-            object.__setattr__(self, attr, tuple(float(x) for x in getattr(self, attr)))
+            try:
+                object.__setattr__(self, attr, tuple(float(x) for x in getattr(self, attr)))
+            except (TypeError, ValueError):
+                raise ParameterError(f"parameter '{attr}' must be a list of numbers, one per mass "
+                                     f"(got {getattr(self, attr)!r})") from None
         n = len(self.m)
         if n == 0:
             raise ParameterError("parameter 'm' must list at least one mass (got none)")
@@ -43,8 +47,13 @@ class PantographParameters:
             require(f"c[{i}]", self.c[i], positive=False)
             require(f"k[{i}]", self.k[i], positive=False)
         require("k_h", self.k_h, positive=True)
-        if not (self.F_static == self.F_static) or abs(self.F_static) == float("inf"):
-            raise ParameterError(f"parameter 'F_static' must be finite (got {self.F_static})")
+        try:
+            F = float(self.F_static)
+        except (TypeError, ValueError):
+            raise ParameterError(f"parameter 'F_static' must be a number (got {self.F_static!r})") from None
+        if F != F or abs(F) == float("inf"):
+            raise ParameterError(f"parameter 'F_static' must be finite (got {F})")
+        object.__setattr__(self, "F_static", F)
 
     @property
     def n_masses(self) -> int:
@@ -56,13 +65,34 @@ class PantographParameters:
 
     @classmethod
     def from_dict(cls, data: dict) -> "PantographParameters":
+        """Build from a mapping with keys m, c, k (lists, head first), k_h, F_static, name."""
         known = {"name", "m", "c", "k", "k_h", "F_static"}
+        if not isinstance(data, dict):
+            raise ParameterError(f"pantograph data must be a table of {sorted(known)} "
+                                 f"(got {type(data).__name__})")
         unknown = sorted(set(data) - known)
         if unknown:
             raise ParameterError(
                 f"unknown pantograph key(s) {unknown}; valid keys are {sorted(known)}"
             )
-        return cls(**data)
+        missing = [key for key in ("m", "c", "k") if key not in data]
+        if missing:
+            raise ParameterError(f"pantograph data lacks {missing}: give m, c and k, one value "
+                                 "per mass, head first")
+        clean: dict = {}
+        for key, value in data.items():
+            if key == "name":
+                clean[key] = str(value)
+            elif key in ("m", "c", "k"):
+                vals = value if isinstance(value, (list, tuple)) else [value]
+                if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in vals):
+                    raise ParameterError(f"parameter '{key}' must be a list of numbers (got {value!r})")
+                clean[key] = tuple(float(x) for x in vals)
+            else:
+                if not isinstance(value, (int, float)) or isinstance(value, bool):
+                    raise ParameterError(f"parameter '{key}' must be a number (got {value!r})")
+                clean[key] = float(value)
+        return cls(**clean)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "PantographParameters":
@@ -72,6 +102,8 @@ class PantographParameters:
             data = tomllib.loads(path.read_text())
         except FileNotFoundError:
             raise ParameterError(f"pantograph file '{path}' does not exist") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"pantograph file '{path}' cannot be read: {exc}") from None
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"pantograph file '{path}' is not valid TOML: {exc}") from None
         return cls.from_dict(data.get("pantograph", data))

@@ -77,13 +77,21 @@ BAD = [
      "--density (mu) must be > 0 (got 0)"),
     (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "10", "--support-stiffness", "-1"],
      "--support-stiffness (k) must be > 0 (got -1)"),
-    (["analytic", "receptance", "--speed-kmh", "-10", "--freq-hz", "10"], "--speed-kmh must be >= 0 km/h (got -10)"),
+    (["analytic", "receptance", "--speed-kmh", "-10", "--freq-hz", "10"], "--speed-kmh must be in [0, 2000] km/h (got -10)"),
     (["analytic", "steady", "--speed-kmh", "300", "--profile", "/no/such/file.txt"], "does not exist"),
     (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--pantographs", "2",
       "--separation-m", "0"], "--separation-m must be > 0 m for two pantographs (got 0)"),
     (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--pantographs", "2"],
      "--separation-m is required"),
     (["analytic", "steady", "--speed-kmh", "300"], "give the initial height"),
+    (["analytic", "receptance", "--speed-kmh", "1e300", "--freq-hz", "10"], "--speed-kmh must be in"),
+    (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "1e300"], "--freq-hz must be in"),
+    (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "1", "--tension", "1e308"],
+     "--tension must be at most"),
+    (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--mean-force", "nan"],
+     "--mean-force must be a finite"),
+    (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--fmax-hz", "0"],
+     "--fmax-hz must be in"),
 ]
 
 
@@ -93,6 +101,34 @@ def test_bad_input_one_line_exit_2(argv, message, capsys):
     assert code == 2
     assert message in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize("text,message", [
+    ('[pantograph]\nm = "abc"\nc = [1.0]\nk = [1.0]\n', "'m' must be a list of numbers"),
+    ("pantograph = 3\n", "must be a table"),
+    ("", "lacks ['m', 'c', 'k']"),
+    ('[pantograph]\nm = [1.0]\nc = [1.0]\nk = [1.0]\nk_h = "x"\n', "'k_h' must be a number"),
+    ("[pantograph\n", "not valid TOML"),
+])
+def test_bad_pantograph_file(tmp_path, capsys, text, message):
+    f = tmp_path / "p.toml"
+    f.write_text(text)
+    code, _, err = run(capsys, "analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3",
+                       "--pantograph", str(f))
+    assert code == 2 and message in err and err.count("\n") == 1
+
+
+def test_out_is_an_existing_file(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = run(capsys, "analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3",
+                       "--out", str(f))
+    assert code == 2 and "not a folder" in err
+
+
+def test_harmonic_mode_at_low_speed(capsys):
+    code, out, _ = run(capsys, "analytic", "steady", "--speed-kmh", "10", "--harmonic", "7:3", "--json")
+    assert code == 0 and json.loads(out)["statistics"][0]["std"] > 0
 
 
 def test_malformed_profile_file(tmp_path, capsys):

@@ -34,6 +34,26 @@ def test_roots_match_50_digit_reference(v, f_hz):
         assert abs(a - b) <= 1e-11 * abs(b) + 1e-300
 
 
+def test_no_loss_of_accuracy_down_to_underflow():
+    """v from 1e-300 m/s up: the small roots and H11 stay exact (lambda ~ v underflows)."""
+    mpmath.mp.dps = 60
+    for v in np.logspace(-300, 2.3, 61):
+        for f in (0.0, 0.77, 10.0):
+            om = TWO_PI * f
+            lam, eta, tau, sig = (complex(c) for c in cm.dispersion_coefficients(om, v, SEED))
+            co = [mpmath.mpc(c) for c in ((lam, eta, tau, sig) if lam != 0 else (eta, tau, sig))]
+            try:
+                ref = mpmath.polyroots(co[::-1], maxsteps=500, extraprec=2000, asc=True)
+            except TypeError:
+                ref = mpmath.polyroots(co, maxsteps=500, extraprec=2000)
+            ref = [complex(r) for r in ref]
+            h_ref = sum(-1j / (3 * lam * r * r + 2 * eta * r + tau) for r in ref if r.imag < 0)
+            ours = cm.poles(om, v, SEED).kappa
+            for r in sorted(ref, key=abs)[:2]:
+                assert np.min(np.abs(ours[np.isfinite(ours)] - r)) <= 1e-12 * abs(r)
+            assert complex(cm.H11(om, v, SEED)) == pytest.approx(h_ref, rel=1e-12)
+
+
 def test_small_lambda_by_tiny_beta():
     """A tiny Kelvin-Voigt coefficient gives a tiny lambda at full speed: still exact."""
     p = cm.ASM2Parameters(beta=1e-12)

@@ -27,14 +27,37 @@ def test_endpoint_included_with_header(tmp_path):
 def test_span_inferred_without_header(tmp_path):
     x = 65.0 * np.arange(100) / 100
     p = tmp_path / "z.txt"
-    p.write_text("\n".join(f"{a} {5.3}" for a in x))
+    p.write_text("\n".join(f"{a} {5.3 + 1e-3 * np.cos(2 * np.pi * 7 * a / 65 + 0.2)}" for a in x))
     assert cm.read_profile(p).span_length == pytest.approx(65.0)
+
+
+def test_repeated_endpoint_without_header(tmp_path):
+    """Samples 0..65 m inclusive: the repeated endpoint is recognised, no leakage."""
+    x = np.linspace(0, 65, 131)
+    p = tmp_path / "z.txt"
+    p.write_text("\n".join(f"{a} {5.3 + 1e-3 * np.cos(2 * np.pi * 7 * a / 65)}" for a in x))
+    prof = cm.read_profile(p)
+    assert prof.span_length == pytest.approx(65.0) and prof.z.size == 130
+    Z = prof.harmonics()[2]
+    assert abs(Z[6]) == pytest.approx(1e-3, abs=1e-12)
+    assert np.max(np.abs(np.delete(Z, 6))) < 1e-12
+
+
+def test_positions_rounded_to_a_millimetre(tmp_path):
+    x = np.round(65.0 * np.arange(300) / 300, 3)
+    p = tmp_path / "z.txt"
+    p.write_text("# span_length_m = 65\n" + "\n".join(f"{a} {5.3 + 2e-3 * np.cos(2 * np.pi * 8 * a / 65)}"
+                                                     for a in x))
+    Z = cm.read_profile(p).harmonics()[2]
+    assert abs(Z[7]) == pytest.approx(2e-3, rel=1e-3)
 
 
 @pytest.mark.parametrize("text,match", [
     ("", "no samples"),
     ("0 1\n1 2\nfoo bar\n", "line 3"),
     ("0 1 2\n", "expected two numbers"),
+    ("# span_length_m = 1e5e5\n0 1\n1 2\n2 3\n3 4\n", "must be a number"),
+    ("0 5.3\n1 5.4\n2 5.3\n", "at least 4 samples"),
     ("0 5.3\n1 5.3\n3 5.3\n4 5.3\n5 5.3\n", "uniformly spaced"),
     ("0 5.3\n1 nan\n2 5.3\n3 5.3\n", "finite"),
 ])

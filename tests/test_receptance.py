@@ -94,3 +94,49 @@ def test_far_field_decays():
 def test_bad_separation_is_refused():
     with pytest.raises(cm.ParameterError, match="separation"):
         cm.H12(1.0, 10.0, -1.0, SEED)
+
+
+def _eq7_residual(xi, omega, v, p, h=1e-3):
+    """Eq. 7 applied to W(xi) exp(i Omega t) in the moving frame, by finite differences in xi
+    (written from the PDE, not from the dispersion coefficients)."""
+    d = [complex(cm.displacement(xi + j * h, omega, v, p)) for j in (-2, -1, 0, 1, 2)]
+    W = d[2]
+    W1 = (d[3] - d[1]) / (2 * h)
+    W2 = (d[3] - 2 * d[2] + d[1]) / h**2
+    W3 = (d[4] - 2 * d[3] + 2 * d[1] - d[0]) / (2 * h**3)
+    c = p.alpha * p.mu + p.beta * p.k
+    # time derivatives at fixed x: d/dt -> i Omega - v d/dxi
+    w_t = 1j * omega * W - v * W1
+    w_tt = -omega**2 * W - 2j * omega * v * W1 + v**2 * W2
+    w_xxt = 1j * omega * W2 - v * W3
+    res = p.mu * w_tt - p.T * W2 + c * w_t - p.beta * p.T * w_xxt + p.k * W
+    scale = abs(p.T * W2) + abs(p.k * W) + abs(p.mu * w_tt)
+    return abs(res) / scale
+
+
+@pytest.mark.parametrize("f_hz,v_kmh,xi", [(10.0, 300.0, 3.0), (10.0, 300.0, -4.0), (2.0, 200.0, 7.0),
+                                           (15.0, 350.0, -2.5), (0.8, 250.0, 11.0)])
+def test_displacement_satisfies_eq7_away_from_the_load(f_hz, v_kmh, xi):
+    """Independent of the coefficient code: the PDE holds to finite-difference accuracy."""
+    assert _eq7_residual(xi, TWO_PI * f_hz, v_kmh / 3.6, SEED) < 1e-5
+
+
+@pytest.mark.parametrize("f_hz,v_kmh", [(10.0, 300.0), (0.5, 200.0), (10.0, 0.0)])
+def test_force_balance(f_hz, v_kmh):
+    """Integrating Eq. 7 over xi: (k + i c Omega - mu Omega^2) * integral W dxi = F.
+
+    Gauss-Legendre (8 points per metre) over +-80 km, where W has decayed below 1e-9 of W(0),
+    so the truncated tails are below 1e-6 of the integral.
+    """
+    om, v, p = TWO_PI * f_hz, v_kmh / 3.6, SEED
+    c = p.alpha * p.mu + p.beta * p.k
+    g, wg = np.polynomial.legendre.leggauss(8)
+    # 1 m panels, and 1 mm panels within 1 m of the load for the k3 wave (decay length ~1 cm)
+    fine = np.arange(-1.0, 1.0, 1e-3)
+    edges = np.concatenate([np.arange(-80_000.0, -1.0, 1.0), fine, np.arange(1.0, 80_000.0, 1.0)])
+    width = np.diff(np.append(edges, 80_000.0))
+    x = (edges[:, None] + 0.5 * width[:, None] * (g + 1.0)).ravel()
+    total = np.sum(cm.displacement(x, om, v, p) * (0.5 * width[:, None] * wg).ravel())
+    for end in (-80_000.0, 80_000.0):
+        assert abs(complex(cm.displacement(end, om, v, p))) < 1e-9 * abs(complex(cm.H11(om, v, p)))
+    assert total * (p.k + 1j * c * om - p.mu * om**2) == pytest.approx(1.0, rel=1e-6)

@@ -44,6 +44,17 @@ def test_single_force_static_limit():
     assert F == pytest.approx(-1e-3 / (HP.static_head_flexibility() + 1 / kz), rel=1e-5)
 
 
+def test_static_limit_with_a_stiff_pantograph():
+    """With Hp(0) << 1/k_z the limit F -> -Z k_z tests H11 itself, not the pantograph."""
+    from pantograph_model import PantographParameters
+    stiff = LumpedPantograph(PantographParameters(m=(1.0,), c=(10.0,), k=(1e7,), k_h=1e8))
+    kz = cm.vertical_stiffness(SEED)
+    assert stiff.static_head_flexibility() * kz < 1e-3
+    F = complex(cm.single_contact_force(1e-3, 1e-6, 1e-5, SEED, stiff))
+    assert F == pytest.approx(-1e-3 / (stiff.static_head_flexibility() + 1 / kz), rel=1e-5)
+    assert F == pytest.approx(-1e-3 * kz, rel=2e-3)
+
+
 def test_single_force_solves_interface_equation(profile):
     res = cm.steady_contact_forces(profile, 300 / 3.6, SEED, HP)
     wire = res.Z + cm.H11(res.omega, res.speed, SEED) * res.F[0]
@@ -106,6 +117,16 @@ def test_sigma_vs_speed_matches_pointwise(profile):
         for i, v in enumerate(speeds):
             ref = cm.steady_contact_forces(profile, v, SEED, HP, separation=sep).sigma
             assert np.allclose(curve[:, i], ref, rtol=1e-12)
+
+
+def test_sigma_vs_speed_with_free_roof_spring(profile):
+    """A chain with no roof spring is singular at Omega = 0; no harmonic is at 0."""
+    from pantograph_model import PantographParameters
+    free = LumpedPantograph(PantographParameters(k=(7000.0, 14100.0, 0.0)))
+    speeds = np.array([200.0, 300.0]) / 3.6
+    curve = cm.sigma_vs_speed(profile, speeds, SEED, free)
+    ref = [cm.steady_contact_forces(profile, v, SEED, free).sigma[0] for v in speeds]
+    assert np.allclose(curve[0], ref, rtol=1e-12)
 
 
 def test_errors_name_the_parameter(profile):
