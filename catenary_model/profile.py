@@ -89,6 +89,21 @@ class HeightProfile:
         Zn = (2.0 / N) * np.exp(-1j * np.outer(kn, self.x)) @ self.z
         return n, kn, Zn
 
+    def resample(self, n_points: int):
+        """The band-limited (Fourier) interpolation on ``n_points`` uniform positions over the
+        span, from ``x[0]``: returns ``(x, z)``. Exact for the samples' Fourier series, by FFT."""
+        N = self.z.size
+        if n_points < N:
+            raise ProfileError(f"resample needs at least the {N} samples (got {n_points})")
+        spec = np.fft.rfft(self.z)
+        if N % 2 == 0:  # split the Nyquist term so the interpolant stays real and symmetric
+            spec[-1] *= 0.5
+        padded = np.zeros(n_points // 2 + 1, dtype=complex)
+        padded[: spec.size] = spec
+        z = np.fft.irfft(padded, n_points) * (n_points / N)
+        x = self.x[0] + self.span_length * np.arange(n_points) / n_points
+        return x, z
+
     def evaluate(self, x, n_max: int | None = None) -> np.ndarray:
         """Height from the Fourier series at positions x [m] (periodic)."""
         n, kn, Zn = self.harmonics(n_max)

@@ -1,6 +1,8 @@
 """The ``pcosim`` command line.
 
-    pcosim demo [--out DIR]                    the main job on built-in defaults
+    pcosim demo [--out DIR]                    the main job: the ASM2 single-pantograph scenario
+    pcosim build [--force] [--dir DIR]         build the FMUs (only those whose sources changed)
+    pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario
     pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
     pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
     pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
@@ -244,7 +246,77 @@ def _write_steady_outputs(out: Path, res, profile, summary) -> list[str]:
     return ["contact_force.csv", "contact_force.png", "steady.json"]
 
 
+def _parse_set(items) -> dict:
+    out = {}
+    for item in items or []:
+        if "=" not in item or "." not in item.split("=", 1)[0]:
+            raise cm.ParameterError(f"--set must be instance.parameter=value (got {item!r})")
+        key, text = item.split("=", 1)
+        low = text.strip().lower()
+        if low in ("true", "false"):
+            value = low == "true"
+        else:
+            try:
+                value = int(text) if text.strip().lstrip("+-").isdigit() else float(text)
+            except ValueError:
+                value = text
+        out[key.strip()] = value
+    return out
+
+
+def _cmd_build(a) -> int:
+    from .build import build_fmus
+    build_fmus(a.dir, force=a.force)
+    return 0
+
+
+def _run_and_report(scenario_path, a, out: Path) -> int:
+    from .execution import RunOutcome  # noqa: F401  (documented outcome type)
+    from .fmi import FmuError
+    from .run import run_scenario
+    from .system import ScenarioError, load_scenario
+
+    try:
+        sc = load_scenario(scenario_path)
+        if getattr(a, "set", None):
+            sc = sc.with_parameters(_parse_set(a.set))
+        changes = {k: v for k, v in (("algorithm", getattr(a, "algorithm", None)),
+                                     ("step", getattr(a, "step", None)),
+                                     ("stop_time", getattr(a, "stop_time", None))) if v is not None}
+        if changes:
+            sc = sc.with_run(**changes)
+        res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
+                           progress=None if not getattr(a, "no_progress", False) else False)
+    except (ScenarioError, FmuError) as exc:
+        raise cm.ParameterError(str(exc)) from None
+    s = res.summary
+    print(f"{s['title'] or scenario_path}: {s['status']}, {s['steps']} steps of {sc.run.step:g} s "
+          f"({s['settings']['algorithm']}), {s['wall_time_s']:.1f} s wall, "
+          f"{(s['real_time_factor'] or 0):.1f}x real time")
+    for name, st in res.statistics.items():
+        if "std" in st:
+            print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N, max {st['max']:.1f} N, "
+                  f"min {st['min']:.1f} N, contact loss {st['contact_loss_pct']:.2f} %")
+    print(f"  wrote {', '.join(s.get('files', []))} to {out}")
+    if res.outcome.status == "failed":
+        print(f"pcosim: error: {res.outcome.message} (recorded data kept)", file=sys.stderr)
+        return 1
+    if res.outcome.status == "interrupted":
+        print(f"pcosim: {res.outcome.message} (recorded data kept)", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _cmd_run(a) -> int:
+    return _run_and_report(a.scenario, a, _out_dir(a.out))
+
+
 def _cmd_demo(a) -> int:
+    from .build import REPO_ROOT
+    return _run_and_report(REPO_ROOT / "scenarios" / "asm2_single.toml", a, _out_dir(a.out))
+
+
+def _cmd_analytic_demo(a) -> int:
     from .analytic_demo import run_analytic_demo
 
     out = _out_dir(a.out)
@@ -269,9 +341,28 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pcosim", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    demo = sub.add_parser("demo", help="run the main job on built-in defaults (now: the analytic demo)")
+    demo = sub.add_parser("demo", help="the main job: build the FMUs and co-simulate the ASM2 "
+                                       "single-pantograph scenario at 300 km/h")
     demo.add_argument("--out", default="results/demo", help="output folder (default results/demo)")
+    demo.add_argument("--no-progress", action="store_true", help="no progress bar")
     demo.set_defaults(func=_cmd_demo)
+
+    build = sub.add_parser("build", help="build the FMUs with pythonfmu (only what changed)")
+    build.add_argument("--dir", default=None, help="output folder (default fmus/build)")
+    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.set_defaults(func=_cmd_build)
+
+    run = sub.add_parser("run", help="run a co-simulation scenario (TOML)")
+    run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml")
+    run.add_argument("--out", required=True, help="output folder for results, summary and plots")
+    run.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE",
+                     help="override a parameter (repeatable)")
+    run.add_argument("--algorithm", choices=("jacobi", "gauss-seidel", "iterative"), default=None)
+    run.add_argument("--step", type=float, default=None, help="communication step [s]")
+    run.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
+    run.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=_cmd_run)
 
     ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
     asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")
@@ -304,7 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
     ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
-    ad.set_defaults(func=_cmd_demo)
+    ad.set_defaults(func=_cmd_analytic_demo)
     return parser
 
 

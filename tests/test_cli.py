@@ -60,8 +60,8 @@ def test_steady_with_harmonics_and_text_output(capsys):
     assert code == 0 and "sigma =" in out
 
 
-def test_demo_writes_figures_and_summary(tmp_path, capsys):
-    code, out, _ = run(capsys, "demo", "--out", str(tmp_path))
+def test_analytic_demo_writes_figures_and_summary(tmp_path, capsys):
+    code, out, _ = run(capsys, "analytic", "demo", "--out", str(tmp_path))
     assert code == 0
     s = json.loads((tmp_path / "summary.json").read_text())
     for f in s["figures"]:

@@ -1,0 +1,324 @@
+"""Time-domain realisation of the ASM2 moving-frame receptances (for the CatenaryASM2 FMU).
+
+Each receptance the contact points need (H11 = H22, and for two pantographs H12(L), H21(L),
+Eqs. 15-17) is approximated as
+
+    H(Omega) ~ exp(-i Omega tau) * R(i Omega),    R(s) = sum_j r_j / (s - a_j)   (strictly proper)
+
+with R fitted by vector fitting (:mod:`catenary_model.vectfit`) on a dense frequency grid that
+resolves the sharp moving-frame resonance near sqrt(k/mu) sqrt(1 - v^2/v_c^2) (see the seed
+notes), and ``tau`` a transport delay chosen for the waves that travel between the
+pantographs. The fit is checked on a second, denser grid from 0.5 to 20 Hz.
+
+In time each pole is one complex state, ``x' = a x + u(t - tau)``; a step integrates it
+exactly for an input held over the step ("zoh", FMI's default) or ramped linearly between
+samples ("foh", the input given at the end of the step). The delayed input is the same
+held or ramped signal, shifted by ``tau``: a sum of at most three past samples per state.
+"""
+from __future__ import annotations
+
+from dataclasses import astuple, dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from pantograph_model.stepping import TimeStepper
+
+from ._checks import ParameterError, require_nonnegative, require_positive
+from .parameters import ASM2Parameters, critical_speed
+from .receptance import receptances
+from .vectfit import RationalModel, vector_fit
+
+__all__ = ["ReceptanceFit", "fit_receptance", "ASM2Realization", "resonance_frequency_hz"]
+
+_FLOOR = 1e-2  # errors are relative to max(|H|, _FLOOR |H11|): couplings below 1 % of H11 count absolutely
+_MIN_DELAY = 0.02  # [s] a delay is 0 or at least this (>= 2 communication steps up to 10 ms)
+_CHECK_BAND_HZ = (0.5, 20.0)
+
+
+def resonance_frequency_hz(params: ASM2Parameters, v: float) -> float | None:
+    """The moving-frame resonance sqrt(k/mu) sqrt(1 - v^2/v_c^2) / 2 pi [Hz], None above v_c."""
+    r = 1.0 - (v / critical_speed(params)) ** 2
+    return float(np.sqrt(params.k / params.mu * r) / (2 * np.pi)) if r > 0 else None
+
+
+def _fit_grid(params: ASM2Parameters, v: float) -> np.ndarray:
+    parts = [np.arange(0.01, 25.0, 0.02), np.geomspace(25.0, 100.0, 60)[1:]]
+    fcr = resonance_frequency_hz(params, v)
+    if fcr is not None:
+        parts.append(fcr + np.linspace(-0.06, 0.06, 241))
+    f = np.unique(np.concatenate(parts))
+    return f[f > 0]
+
+
+def _check_grid(params: ASM2Parameters, v: float) -> np.ndarray:
+    lo, hi = _CHECK_BAND_HZ
+    parts = [np.linspace(lo, hi, 3901) + 0.0013]
+    fcr = resonance_frequency_hz(params, v)
+    if fcr is not None:
+        parts.append(fcr + np.linspace(-0.05, 0.05, 401) + 0.00013)
+    f = np.unique(np.concatenate(parts))
+    return f[(f >= lo) & (f <= hi)]
+
+
+def _closed_form(params, v, L, which, f):
+    h11, h12, h21 = receptances(2 * np.pi * f, v, L, params)
+    return h11, {"11": h11, "12": h12, "21": h21}[which]
+
+
+@dataclass(frozen=True)
+class ReceptanceFit:
+    """A fitted receptance ``exp(-i Omega delay) R(i Omega)`` and its measured accuracy.
+
+    ``max_error`` is max |H_fit - H| / max(|H|, 1e-2 |H11|) over the check grid (0.5-20 Hz);
+    ``max_mag_error`` and ``max_phase_error`` [rad] are taken where |H| >= 1e-2 |H11|.
+    """
+
+    which: str
+    model: RationalModel
+    delay: float
+    max_error: float
+    max_mag_error: float
+    max_phase_error: float
+
+    def __call__(self, omega) -> np.ndarray:
+        omega = np.asarray(omega, dtype=float)
+        return self.model(1j * omega) * np.exp(-1j * omega * self.delay)
+
+
+def _errors(Hf, H, h11):
+    scale = np.maximum(np.abs(H), _FLOOR * np.abs(h11))
+    err = np.abs(Hf - H) / scale
+    sig = np.abs(H) >= _FLOOR * np.abs(h11)
+    mag = np.abs(np.abs(Hf) - np.abs(H)) / np.abs(H)
+    ph = np.abs(np.angle(Hf / H))
+    return float(err.max()), float(mag[sig].max(initial=0.0)), float(ph[sig].max(initial=0.0))
+
+
+def _fit_once(f, H, h11, n_pairs, tau, n_iter):
+    om = 2 * np.pi * f
+    target = H * np.exp(1j * om * tau)
+    w = 1.0 / np.maximum(np.abs(H), _FLOOR * np.abs(h11))
+    return vector_fit(1j * om, target, n_pairs, weight=w, n_iter=n_iter, f_lo_hz=0.1,
+                      f_hi_hz=60.0, direct=False)
+
+
+@lru_cache(maxsize=64)
+def _fit_cached(param_tuple, v, L, which, tol):
+    params = ASM2Parameters(*param_tuple)
+    f = _fit_grid(params, v)
+    h11, H = _closed_form(params, v, L, which, f)
+    fc = _check_grid(params, v)
+    h11c, Hc = _closed_form(params, v, L, which, fc)
+
+    def evaluate(model, tau):
+        Hf = model(2j * np.pi * fc) * np.exp(-2j * np.pi * fc * tau)
+        return _errors(Hf, Hc, h11c)
+
+    tau = 0.0
+    if which != "11" and L > 0:
+        # The waves between the pantographs travel for about the group delay at the top of the
+        # band; a delay a little below the smallest group delay leaves R a smooth phase. The
+        # best one is searched (golden section on the check error), 0 being the alternative.
+        fg = np.arange(0.02, 20.0, 0.005)
+        h11g, Hg = _closed_form(params, v, L, which, fg)
+        gd = -np.gradient(np.unwrap(np.angle(Hg)), 2 * np.pi * fg)
+        sig = (np.abs(Hg) >= _FLOOR * np.abs(h11g)) & (fg > (resonance_frequency_hz(params, v) or 0) + 0.3)
+        tau_hf = float(max(0.0, gd[sig].min())) if np.any(sig) else 0.0
+        if tau_hf >= _MIN_DELAY / 0.3:
+            from scipy.optimize import minimize_scalar
+
+            def trial(t):
+                return np.log(evaluate(_fit_once(f, H, h11, 20, t, 8), t)[0])
+
+            res = minimize_scalar(trial, bounds=(0.3 * tau_hf, 1.05 * tau_hf), method="bounded",
+                                  options={"xatol": 0.01 * tau_hf})
+            if res.fun < trial(0.0):
+                tau = float(res.x)
+    best = None
+    for n_pairs in (12, 16, 24, 32, 40):
+        model = _fit_once(f, H, h11, n_pairs, tau, 12)
+        errs = evaluate(model, tau)
+        if best is None or errs[0] < best[2][0]:
+            best = (model, tau, errs)
+        if errs[0] <= tol:
+            break
+    model, tau, (err, mag, ph) = best
+    return ReceptanceFit(which, model, float(tau), err, mag, ph)
+
+
+def fit_receptance(params: ASM2Parameters, v: float, which: str = "11", L: float = 0.0,
+                   tol: float = 1e-3) -> ReceptanceFit:
+    """Fit H11, H12(L) or H21(L) of ASM2 at speed v [m/s] (cached per arguments).
+
+    The number of pole pairs grows (12 ... 40) until the check-grid error is below ``tol``;
+    the best fit found is returned in any case, with its measured errors.
+    """
+    if which not in ("11", "12", "21"):
+        raise ValueError(f"which must be '11', '12' or '21' (got {which!r})")
+    if not isinstance(params, ASM2Parameters):
+        raise TypeError("fit_receptance needs ASM2Parameters")
+    require_nonnegative("v", v)
+    require_nonnegative("L", L)
+    if resonance_frequency_hz(params, v) is None:
+        raise ParameterError(f"parameter 'v' must be below the wave speed sqrt(T/mu) = "
+                             f"{critical_speed(params):.1f} m/s for the ASM2 realisation (got {v:g})")
+    return _fit_cached(astuple(params), float(v), float(L) if which != "11" else 0.0, which,
+                       float(tol))
+
+
+# --- exact integration of a pole against held/ramped (delayed) input samples ------------------
+
+def _phi1(x):
+    small = np.abs(x) < 1e-8
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.expm1(x) / x
+    return np.where(small, 1.0 + x / 2, out)
+
+
+def _phi2(x):
+    small = np.abs(x) < 1e-2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = (np.expm1(x) - x) / (x * x)
+    series = 0.5 + x / 6 + x**2 / 24 + x**3 / 120 + x**4 / 720
+    return np.where(small, series, out)
+
+
+def _piece(a, h, s0, s1, v0, v1):
+    """Integral over s in [s0, s1] of exp(a (h - s)) times the line from v0 to v1."""
+    d = s1 - s0
+    if d <= 0:
+        return np.zeros_like(a)
+    x = a * d
+    E1 = np.exp(a * (h - s1))
+    return E1 * d * (v0 * _phi1(x) + (v1 - v0) * _phi2(x))
+
+
+def _input_weights(a, h, theta, hold):
+    """Weights of input samples m, m+1, m+2 back for a delay (m + theta) h, one row per pole."""
+    t = theta * h
+    if hold == "zoh":
+        g0 = _piece(a, h, t, h, 1.0, 1.0)
+        g1 = _piece(a, h, 0.0, t, 1.0, 1.0)
+        g2 = np.zeros_like(a)
+    else:
+        g0 = _piece(a, h, t, h, 0.0, 1.0 - theta)
+        g1 = _piece(a, h, 0.0, t, 1.0 - theta, 1.0) + _piece(a, h, t, h, 1.0, theta)
+        g2 = _piece(a, h, 0.0, t, theta, 0.0)
+    return np.stack([g0, g1, g2], axis=1)
+
+
+class ASM2Realization(TimeStepper):
+    """ASM2 string under one or two moving contact forces, stepped in time.
+
+    Inputs are the contact forces [N] of pantograph 1 (and 2); outputs the wire
+    displacements [m] under them (point 1 leads at x = v t + L, point 2 trails at x = v t).
+    The state starts at the steady deflection under ``mean_forces``.
+
+    Parameters
+    ----------
+    params : ASM2Parameters
+    v : float
+        Speed [m/s], 0 <= v < v_c.
+    n_pantographs : {1, 2}
+    separation : float
+        L [m] > 0 for two pantographs.
+    h : float or None
+        Step [s]; the discretisation is exact for it (a different step size is refused).
+        None: taken from the first step.
+    mean_forces : sequence of float
+        Contact forces the string is in steady equilibrium with at the start [N].
+    hold : {"zoh", "foh"}
+    tol : float
+        Target relative error of the fitted receptances over 0.5-20 Hz.
+    """
+
+    _state_attrs = ("x", "_buf", "_pos", "h")
+
+    def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
+                 separation: float = 0.0, h: float | None = None, mean_forces=(0.0, 0.0),
+                 hold: str = "zoh", tol: float = 1e-3) -> None:
+        if n_pantographs not in (1, 2):
+            raise ParameterError(f"parameter 'n_pantographs' must be 1 or 2 (got {n_pantographs})")
+        self.input_names = tuple(f"F_contact_{i + 1}" for i in range(n_pantographs))
+        self.output_names = tuple(f"w_{i + 1}" for i in range(n_pantographs))
+        super().__init__(hold=hold)
+        if h is not None:
+            require_positive("h", h)
+        if n_pantographs == 2:
+            require_positive("L", separation)
+        self.params, self.v, self.n = params, float(v), n_pantographs
+        self.separation = float(separation) if n_pantographs == 2 else 0.0
+        f11 = fit_receptance(params, v, "11", tol=tol)
+        blocks = [(f11, 0, 0)]
+        if n_pantographs == 2:
+            f12 = fit_receptance(params, v, "12", separation, tol=tol)
+            f21 = fit_receptance(params, v, "21", separation, tol=tol)
+            blocks += [(f12, 1, 0), (f21, 0, 1), (f11, 1, 1)]
+        self.fits = {"11": f11} if n_pantographs == 1 else {"11": f11, "12": f12, "21": f21}
+        a, c, inp, out, tau = [], [], [], [], []
+        for fit, i_in, i_out in blocks:
+            m = fit.model
+            a.append(m.poles)
+            c.append(m.residues * m.output_weights)
+            inp.append(np.full(m.poles.size, i_in))
+            out.append(np.full(m.poles.size, i_out))
+            tau.append(np.full(m.poles.size, fit.delay))
+        self._a = np.concatenate(a)
+        self._c = np.concatenate(c)
+        self._inp = np.concatenate(inp)
+        self._out = np.concatenate(out)
+        self._tau = np.concatenate(tau)
+        Fm = np.zeros(self.n) + np.asarray(mean_forces, dtype=float)[: self.n]
+        if not np.all(np.isfinite(Fm)):
+            raise ParameterError(f"parameter 'mean_forces' must be finite (got {Fm.tolist()})")
+        self._Fm = Fm
+        # steady state under constant inputs: x = -u / a, the whole history equal to u
+        self.x = -Fm[self._inp] / self._a
+        self.h = None
+        self._buf = np.zeros((self.n, 0))
+        self._pos = 0
+        self._inputs = Fm.copy()
+        self._prev_inputs = Fm.copy()
+        if h is not None:
+            self._set_step(h)
+
+    def _set_step(self, h: float) -> None:
+        self.h = float(h)
+        steps = self._tau / self.h
+        m = np.floor(steps + 1e-12).astype(int)
+        theta = np.clip(steps - m, 0.0, 1.0)
+        theta[theta < 1e-12] = 0.0
+        self._E = np.exp(self._a * self.h)
+        self._G = np.empty((self._a.size, 3), dtype=complex)
+        for th in np.unique(theta):
+            sel = theta == th
+            self._G[sel] = _input_weights(self._a[sel], self.h, th, self.hold)
+        self._m = m
+        self._nbuf = int(m.max()) + 4
+        self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1)  # history: the steady force
+
+    @property
+    def n_states(self) -> int:
+        return self._a.size
+
+    def _step_impl(self, h: float) -> None:
+        if self.h is None:
+            if self.n_steps:
+                raise ParameterError("the step size must be fixed before stepping on")
+            self._set_step(h)
+        if abs(h - self.h) > 1e-9 * self.h:
+            raise ParameterError(f"the ASM2 realisation was set up for steps of {self.h:g} s "
+                                 f"(got {h:g} s); it does not handle variable steps")
+        self._pos = (self._pos + 1) % self._nbuf
+        self._buf[:, self._pos] = self._inputs  # newest sample: j = 0
+        idx = (self._pos - self._m[:, None] - np.arange(3)) % self._nbuf
+        u = self._buf[self._inp[:, None], idx]
+        self.x = self._E * self.x + np.einsum("ij,ij->i", self._G, u)
+
+    def outputs(self) -> np.ndarray:
+        return np.bincount(self._out, weights=(self._c * self.x).real, minlength=self.n)
+
+    def frequency_response(self, omega):
+        """The realised continuous-time receptances at omega [rad/s]: dict of '11', '12', '21'."""
+        return {k: f(omega) for k, f in self.fits.items()}

@@ -1,0 +1,161 @@
+"""FMU `CatenaryASM2`: the ASM2 string as a moving-frame receptance model (FMI 2.0 CS, pythonfmu).
+
+Inputs ``F_contact_1``, ``F_contact_2`` [N]; outputs the wire heights ``z_wire_1``,
+``z_wire_2`` [m] at the contact points and their positions ``x_1``, ``x_2`` [m]. With two
+pantographs point 1 leads at ``x_start + v t + L`` and point 2 trails at ``x_start + v t``;
+with one, point 1 is at ``x_start + v t`` and the ``_2`` outputs repeat point 1.
+``z_wire = z0(x) + w`` with z0 the initial height (a file or harmonics of a span) and ``w``
+from ``catenary_model.ASM2Realization`` (fitted receptances, exact in time), which starts at
+the steady deflection under ``F_mean``. This class only registers variables and delegates.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pythonfmu import Fmi2Slave
+
+from pcosim_fmu_support import Fmi2Status, pin_globals, register_table, restore, snapshot
+
+_TABLE = [
+    # name, causality, variability, unit, description, start
+    ("F_contact_1", "input", "continuous", "N", "contact force of pantograph 1 (leading), > 0 pushes the wire up", 0.0),
+    ("F_contact_2", "input", "continuous", "N", "contact force of pantograph 2 (trailing)", 0.0),
+    ("z_wire_1", "output", "continuous", "m", "contact-wire height at point 1", 0.0),
+    ("z_wire_2", "output", "continuous", "m", "contact-wire height at point 2", 0.0),
+    ("x_1", "output", "continuous", "m", "position of contact point 1", 0.0),
+    ("x_2", "output", "continuous", "m", "position of contact point 2", 0.0),
+    ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its initial height", 0.0),
+    ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its initial height", 0.0),
+    ("T", "parameter", "fixed", "N", "string tension", 31500.0),
+    ("k", "parameter", "fixed", "N/m2", "support stiffness per unit length", 51.15),
+    ("mu", "parameter", "fixed", "kg/m", "linear density", 1.4735),
+    ("alpha", "parameter", "fixed", "1/s", "mass-proportional Rayleigh coefficient", 0.0125),
+    ("beta", "parameter", "fixed", "s", "stiffness-proportional Rayleigh coefficient", 1e-4),
+    ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
+    ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
+    ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
+    ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 0.0),
+    ("F_mean", "parameter", "fixed", "N", "contact force the string is in steady equilibrium with at t = 0", 157.3),
+    ("z0_file", "parameter", "fixed", "",
+     "initial contact-wire height over one span: file of 'x z' columns (empty: use z0_harmonics)", ""),
+    ("z0_harmonics", "parameter", "fixed", "",
+     "initial height as harmonics of the span: 'n:amplitude_mm[:phase_deg]' separated by commas", "7:3.0,8:2.5"),
+    ("span_length", "parameter", "fixed", "m", "span length for z0_harmonics", 65.0),
+    ("z0_mean", "parameter", "fixed", "m", "mean initial height for z0_harmonics", 5.3),
+    ("fit_tolerance", "parameter", "fixed", "", "target relative error of the fitted receptances, 0.5-20 Hz", 1e-3),
+    ("interpolate_inputs", "parameter", "fixed", "",
+     "false: forces are held over a step (FMI default); true: they are the values at the end of "
+     "the step and ramp from the previous ones", False),
+]
+
+_DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2")}
+
+
+def parse_harmonics(text: str) -> dict:
+    """'7:3.0,8:2.5:90' -> {7: 3e-3 exp(0j), 8: 2.5e-3 exp(i pi/2)} (amplitudes in m)."""
+    out: dict = {}
+    for item in (s.strip() for s in text.split(",")):
+        if not item:
+            continue
+        parts = item.split(":")
+        try:
+            n, amp = int(parts[0]), float(parts[1]) * 1e-3
+            ph = np.deg2rad(float(parts[2])) if len(parts) > 2 else 0.0
+            if len(parts) > 3 or n < 1 or not np.isfinite(amp):
+                raise ValueError
+        except (ValueError, IndexError):
+            raise ValueError(f"parameter 'z0_harmonics' must be 'n:amplitude_mm[:phase_deg],...' "
+                             f"with n >= 1 (got {item!r})") from None
+        out[n] = out.get(n, 0) + amp * np.exp(1j * ph)
+    return out
+
+
+class CatenaryASM2(Fmi2Slave):
+    TABLE = _TABLE
+    DEPENDENCIES = _DEPENDENCIES
+    author = "pcosim"
+    description = "ASM2 catenary (string on a visco-elastic layer, Kelvin-Voigt damping) for 1 or 2 moving pantographs"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        register_table(self, self.TABLE)
+        self.model = None
+        self._extra_state = {}
+
+    def exit_initialization_mode(self):
+        import catenary_model as cm
+        from catenary_model.realization import ASM2Realization
+        try:
+            params = cm.ASM2Parameters(T=self.T, k=self.k, mu=self.mu, alpha=self.alpha, beta=self.beta)
+            if self.n_pantographs not in (1, 2):
+                raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")
+            if self.n_pantographs == 2 and not self.L > 0:
+                raise ValueError(f"parameter 'L' must be > 0 for two pantographs (got {self.L:g})")
+            if not (np.isfinite(self.speed) and self.speed > 0):
+                raise ValueError(f"parameter 'speed' must be > 0 m/s (got {self.speed:g})")
+            if self.z0_file:
+                profile = cm.read_profile(self.z0_file)
+            else:
+                if not self.span_length > 0:
+                    raise ValueError(f"parameter 'span_length' must be > 0 (got {self.span_length:g})")
+                amps = parse_harmonics(self.z0_harmonics)
+                nmax = max(amps) if amps else 1
+                profile = cm.harmonic_profile(self.span_length, amps, mean=self.z0_mean,
+                                              samples=max(520, 4 * nmax + 8))
+            self.model = ASM2Realization(params, self.speed, int(self.n_pantographs), self.L,
+                                         mean_forces=(self.F_mean, self.F_mean),
+                                         hold="foh" if self.interpolate_inputs else "zoh",
+                                         tol=self.fit_tolerance)
+        except ValueError as exc:
+            self.log(str(exc), Fmi2Status.error)
+            raise
+        # z0 as a fine periodic table (band-limited interpolation of the samples' Fourier series)
+        span = profile.span_length
+        n_tab = max(profile.z.size, 1 << int(np.ceil(np.log2(span / 0.005))))
+        xs, zs = profile.resample(n_tab)  # 5 mm table of the band-limited z0
+        self._z0x = np.append(xs - xs[0], span)
+        self._z0 = np.append(zs, zs[0])
+        self._x0 = xs[0]
+        self._span = span
+        for name, fit in self.model.fits.items():
+            self.log(f"H{name}: {fit.model.poles.size} poles, delay {fit.delay:.4f} s, max error "
+                     f"{fit.max_error:.2e} (|H| {fit.max_mag_error:.2e}, phase {fit.max_phase_error:.2e} rad) "
+                     f"over 0.5-20 Hz", Fmi2Status.ok)
+        self._extra_state = {"t": 0.0}
+        self._publish()
+
+    def _z0_at(self, x):
+        return np.interp(np.mod(x - self._x0, self._span), self._z0x, self._z0)
+
+    def _publish(self):
+        t = self._extra_state["t"]
+        w = self.model.outputs()
+        x2 = self.x_start + self.speed * t
+        if self.model.n == 2:
+            x1, w1, w2 = x2 + self.L, w[0], w[1]
+        else:
+            x1, w1, w2 = x2, w[0], w[0]
+            x2 = x1
+        self.x_1, self.x_2, self.w_1, self.w_2 = float(x1), float(x2), float(w1), float(w2)
+        z = self._z0_at(np.array([x1, x2]))
+        self.z_wire_1, self.z_wire_2 = float(z[0] + w1), float(z[1] + w2)
+
+    def do_step(self, current_time, step_size):
+        try:
+            F = [self.F_contact_1, self.F_contact_2][: self.model.n]
+            self.model.set_inputs(F)
+            self.model.step(step_size)
+        except Exception as exc:
+            self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
+            raise
+        self._extra_state["t"] = current_time + step_size
+        self._publish()
+        return True
+
+    def _get_fmu_state(self):
+        return snapshot(self, self.TABLE, self.model)
+
+    def _set_fmu_state(self, state):
+        restore(self, state, self.model)
+
+
+pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)

@@ -1,0 +1,172 @@
+"""Shared helpers bundled into every pcosim FMU (pythonfmu) - variable tables and state.
+
+Each FMU class declares ``TABLE``: rows of (name, causality, variability, unit, description,
+start), and ``DEPENDENCIES``: for each output the inputs it depends on directly. The build
+reads both to write units and the model structure into modelDescription.xml (pythonfmu
+writes neither).
+"""
+from __future__ import annotations
+
+import copy
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+__all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
+           "pin_globals"]
+
+_PINS: list = []
+
+
+def pin_globals(module_globals: dict) -> None:
+    """Keep a reference to an FMU script's module dict.
+
+    pythonfmu's loader (``findClass`` in its C++ wrapper, 0.7.x) executes the script against
+    the module's dict and then releases that dict once more than it acquired it, on every
+    instantiation. A script that calls this function at its end adds one reference each
+    time it is executed, which balances the extra release; without it the dict is freed
+    after a few instances and the host crashes or cannot find the FMU class.
+    """
+    _PINS.append(module_globals)
+
+_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
+_CAUS = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
+         "output": Fmi2Causality.output, "local": Fmi2Causality.local}
+_VAR = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
+        "continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete}
+
+
+def _attr(name: str) -> str:
+    """Python attribute behind an FMI name: 'm[1]' -> 'm_1'."""
+    return name.replace("[", "_").replace("]", "").replace(".", "_")
+
+
+def register_table(slave, table) -> None:
+    """Register every row of ``table`` on ``slave`` as an attribute-backed variable."""
+    for name, caus, var, unit, desc, start in table:
+        kind = _TYPES[type(start)]
+        attr = _attr(name)
+        setattr(slave, attr, start)
+        if kind is Real and var in ("continuous",) and caus in ("input", "output"):
+            variability = Fmi2Variability.continuous
+        else:
+            variability = _VAR[var]
+        slave.register_variable(kind(name, causality=_CAUS[caus], variability=variability,
+                                     description=desc,
+                                     getter=(lambda a=attr: getattr(slave, a)),
+                                     setter=None if caus == "output" else (lambda x, a=attr: setattr(slave, a, x))))
+
+
+def _state_names(table) -> list[str]:
+    """Attributes that change after initialisation: inputs and outputs (parameters are fixed)."""
+    return [_attr(row[0]) for row in table if row[1] in ("input", "output", "local")]
+
+
+def snapshot(slave, table, model) -> dict:
+    """The inputs, outputs and the model's whole internal state (values are immutable scalars)."""
+    names = slave.__dict__.setdefault("_pcosim_state_names", _state_names(table))
+    return {"values": {k: getattr(slave, k) for k in names},
+            "model": None if model is None else model.get_state(),
+            "extra": copy.deepcopy(getattr(slave, "_extra_state", {}))}
+
+
+def restore(slave, state: dict, model) -> None:
+    for k, v in state["values"].items():
+        setattr(slave, k, v)
+    if model is not None and state["model"] is not None:
+        model.set_state(state["model"])
+    slave._extra_state = copy.deepcopy(state["extra"])
+
+
+# --- a lumped pantograph of any number of masses --------------------------------------------------
+
+from pythonfmu import Fmi2Slave  # noqa: E402
+
+
+class LumpedPantographSlave(Fmi2Slave):
+    """Base of the lumped-pantograph FMUs: input ``z_wire``; outputs ``F_contact``, ``z_head``.
+
+    A subclass sets ``DEFAULTS`` (m, c, k tuples head first, k_h, F_static); its variables
+    ``m[i]``, ``c[i]``, ``k[i]``, ``k_h``, ``F_static`` are FMU parameters.
+    """
+
+    DEFAULTS: dict = {}
+    TABLE: list = []
+    DEPENDENCIES = {"F_contact": ["z_wire"], "z_head": []}
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        d = cls.DEFAULTS
+        n = len(d["m"])
+        rows = [
+            ("z_wire", "input", "continuous", "m", "contact-wire height at the head", 5.3),
+            ("F_contact", "output", "continuous", "N", "contact force, > 0 pushes the head down", 0.0),
+            ("z_head", "output", "continuous", "m", "height of the head (top of the penalty spring)", 0.0),
+        ]
+        for i in range(n):
+            below = "the roof" if i == n - 1 else f"mass {i + 2}"
+            rows.append((f"m[{i + 1}]", "parameter", "fixed", "kg", f"mass {i + 1} (1 = head)", float(d["m"][i])))
+        for i in range(n):
+            below = "the roof" if i == n - 1 else f"mass {i + 2}"
+            rows.append((f"c[{i + 1}]", "parameter", "fixed", "N.s/m", f"damper from mass {i + 1} to {below}",
+                         float(d["c"][i])))
+        for i in range(n):
+            below = "the roof" if i == n - 1 else f"mass {i + 2}"
+            rows.append((f"k[{i + 1}]", "parameter", "fixed", "N/m", f"spring from mass {i + 1} to {below}",
+                         float(d["k"][i])))
+        rows += [
+            ("k_h", "parameter", "fixed", "N/m", "penalty contact stiffness", float(d["k_h"])),
+            ("F_static", "parameter", "fixed", "N", "static uplift on the lowest mass (the mean contact force)",
+             float(d["F_static"])),
+            ("interpolate_inputs", "parameter", "fixed", "",
+             "false: z_wire is held over a step (FMI default); true: it is the value at the end of the "
+             "step and ramps from the previous one", False),
+        ]
+        cls.TABLE = rows
+        cls.N_MASSES = n
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        register_table(self, self.TABLE)
+        self.model = None
+
+    def exit_initialization_mode(self):
+        from pantograph_model import PantographDynamics, PantographParameters
+        n = self.N_MASSES
+        try:
+            params = PantographParameters(
+                m=tuple(getattr(self, f"m_{i + 1}") for i in range(n)),
+                c=tuple(getattr(self, f"c_{i + 1}") for i in range(n)),
+                k=tuple(getattr(self, f"k_{i + 1}") for i in range(n)),
+                k_h=self.k_h, F_static=self.F_static, name=type(self).__name__)
+            self.model = PantographDynamics(params, z_wire0=self.z_wire,
+                                            hold="foh" if self.interpolate_inputs else "zoh")
+        except ValueError as exc:
+            self.log(str(exc), Fmi2Status.error)
+            raise
+        self._publish()
+
+    def _publish(self):
+        self.F_contact, self.z_head = (float(x) for x in self.model.outputs())
+
+    def do_step(self, current_time, step_size):
+        try:
+            self.model.set_inputs([self.z_wire])
+            self.model.step(step_size)
+        except Exception as exc:  # reported through the FMU logger, then fmi2Error
+            self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
+            raise
+        self._publish()
+        return True
+
+    def get_real(self, vrs):
+        if self.model is not None:  # F_contact follows z_wire at once (penalty spring)
+            self.model.set_inputs([self.z_wire])
+            self._publish()
+        return super().get_real(vrs)
+
+    def _get_fmu_state(self):
+        return snapshot(self, self.TABLE, self.model)
+
+    def _set_fmu_state(self, state):
+        restore(self, state, self.model)

@@ -1,0 +1,192 @@
+"""Build the pcosim FMUs with pythonfmu (``pcosim build``), rebuilding only what changed.
+
+Each FMU bundles its script, ``pcosim_fmu_support.py`` and the physics packages it needs, so
+a host needs only Python with numpy and scipy. pythonfmu leaves units and most of the model
+structure out of modelDescription.xml; the build adds them from the FMU class's variable
+table: ``unit`` attributes with their ``UnitDefinitions``, ``Outputs`` with their direct
+dependencies and ``InitialUnknowns``. The result must pass ``fmpy.validation.validate_fmu``.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import sys
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree import ElementTree as ET
+
+__all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "REPO_ROOT"]
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+FMU_SRC = REPO_ROOT / "fmus"
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    name: str  # modelIdentifier = class name
+    script: str  # file in fmus/, or an absolute path
+    packages: tuple[str, ...]  # physics packages bundled as resources
+    variable_step: bool = True
+
+
+FMU_SPECS = {
+    "Pantograph3Mass": FmuSpec("Pantograph3Mass", "pcosim_pantograph3mass.py", ("pantograph_model",)),
+    "Pantograph2Mass": FmuSpec("Pantograph2Mass", "pcosim_pantograph2mass.py", ("pantograph_model",)),
+    "CatenaryASM2": FmuSpec("CatenaryASM2", "pcosim_catenary_asm2.py",
+                            ("catenary_model", "pantograph_model"), variable_step=False),
+}
+
+# base-unit exponents (kg, m, s) of the units the FMUs use
+_BASE = {"m": (0, 1, 0), "N": (1, 1, -2), "kg": (1, 0, 0), "N.s/m": (1, 0, -1), "N/m": (1, 0, -2),
+         "N/m2": (1, -1, -2), "kg/m": (1, -1, 0), "1/s": (0, 0, -1), "s": (0, 0, 1), "m/s": (0, 1, -1)}
+
+
+def default_build_dir() -> Path:
+    return FMU_SRC / "build"
+
+
+def _script(spec: FmuSpec) -> Path:
+    return FMU_SRC / spec.script  # an absolute script path stays as it is
+
+
+def _sources(spec: FmuSpec) -> list[Path]:
+    files = [_script(spec), FMU_SRC / "pcosim_fmu_support.py", Path(__file__)]
+    for pkg in spec.packages:
+        files += sorted((REPO_ROOT / pkg).glob("*.py"))
+    return files
+
+
+def _digest(spec: FmuSpec) -> str:
+    import pythonfmu
+    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}".encode())
+    for f in _sources(spec):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _stamp(fmu: Path) -> str | None:
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            return json.loads(z.read("resources/pcosim_build.json"))["sources_sha256"]
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+
+
+def _load_class(spec: FmuSpec):
+    sys.path.insert(0, str(FMU_SRC))
+    try:
+        mod_spec = importlib.util.spec_from_file_location(f"_pcosim_build_{spec.name}", _script(spec))
+        mod = importlib.util.module_from_spec(mod_spec)
+        mod_spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(FMU_SRC))
+    return getattr(mod, spec.name)
+
+
+def complete_model_description(xml_text: bytes, table, dependencies) -> bytes:
+    """Add units, UnitDefinitions, Outputs dependencies and InitialUnknowns to pythonfmu's XML."""
+    root = ET.fromstring(xml_text)
+    units = {row[0]: row[3] for row in table}
+    used = []
+    index_of = {}
+    for i, sv in enumerate(root.find("ModelVariables").findall("ScalarVariable"), start=1):
+        name = sv.get("name")
+        index_of[name] = i
+        unit = units.get(name, "")
+        real = sv.find("Real")
+        if real is not None and unit:
+            real.set("unit", unit)
+            if unit not in used:
+                used.append(unit)
+    if used:
+        ud = ET.Element("UnitDefinitions")
+        for u in used:
+            el = ET.SubElement(ud, "Unit", name=u)
+            kg, m, s = _BASE[u]
+            attrs = {k: str(v) for k, v in (("kg", kg), ("m", m), ("s", s)) if v}
+            ET.SubElement(el, "BaseUnit", attrs)
+        pos = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(pos, ud)
+    ms = root.find("ModelStructure")
+    for child in list(ms):
+        ms.remove(child)
+    outputs = [row[0] for row in table if row[1] == "output"]
+    out_el = ET.SubElement(ms, "Outputs")
+    for name in outputs:
+        deps = dependencies.get(name, None)
+        attrs = {"index": str(index_of[name])}
+        if deps is not None:
+            attrs["dependencies"] = " ".join(str(index_of[d]) for d in deps)
+            if deps:
+                attrs["dependenciesKind"] = " ".join("dependent" for _ in deps)
+        ET.SubElement(out_el, "Unknown", attrs)
+    init_el = ET.SubElement(ms, "InitialUnknowns")
+    for name in outputs:
+        ET.SubElement(init_el, "Unknown", {"index": str(index_of[name])})
+    for el in root.iter():  # drop pythonfmu's indentation so the pretty printer starts clean
+        if el.text is not None and not el.text.strip():
+            el.text = None
+        if el.tail is not None and not el.tail.strip():
+            el.tail = None
+    return parseString(ET.tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8", indent="\t")
+
+
+def build_fmu(spec: FmuSpec, out_dir: Path, force: bool = False) -> tuple[Path, bool]:
+    """Build one FMU into ``out_dir`` unless an up-to-date one is there. Returns (path, built)."""
+    from pythonfmu.builder import FmuBuilder
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / f"{spec.name}.fmu"
+    digest = _digest(spec)
+    if not force and target.exists() and _stamp(target) == digest:
+        return target, False
+    cls = _load_class(spec)
+    project = [FMU_SRC / "pcosim_fmu_support.py"] + [REPO_ROOT / p for p in spec.packages]
+    tmp = out_dir / f".{spec.name}.partial"
+    tmp.mkdir(exist_ok=True)
+    built = FmuBuilder.build_FMU(_script(spec), dest=tmp, project_files=project,
+                                 needsExecutionTool=False, canGetAndSetFMUstate=True,
+                                 canHandleVariableCommunicationStepSize=spec.variable_step)
+    # rewrite the archive with the completed model description and the build stamp
+    partial = tmp / "rewrite.fmu"
+    with zipfile.ZipFile(built) as zin, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if "__pycache__" in item.filename:
+                continue
+            if item.filename == "modelDescription.xml":
+                data = complete_model_description(data, cls.TABLE, cls.DEPENDENCIES)
+            zout.writestr(item, data)
+        zout.writestr("resources/pcosim_build.json",
+                      json.dumps({"sources_sha256": digest, "fmu": spec.name}))
+    partial.replace(target)
+    built.unlink(missing_ok=True)
+    tmp.rmdir()
+    return target, True
+
+
+def build_fmus(out_dir: str | Path | None = None, names=None, force: bool = False,
+               validate: bool = True, log=print) -> dict[str, Path]:
+    """Build (or reuse) the FMUs named (default: all) and validate them with fmpy."""
+    out = Path(out_dir) if out_dir else default_build_dir()
+    names = list(FMU_SPECS) if names is None else list(names)
+    unknown = [n for n in names if n not in FMU_SPECS]
+    if unknown:
+        raise ValueError(f"unknown FMU(s) {unknown}; pcosim builds {list(FMU_SPECS)}")
+    paths = {}
+    for n in names:
+        path, built = build_fmu(FMU_SPECS[n], out, force=force)
+        if validate and built:
+            from fmpy.validation import validate_fmu
+            problems = validate_fmu(str(path))
+            if problems:
+                path.unlink()
+                raise RuntimeError(f"{n}: fmpy.validation reports {problems}")
+        if log:
+            log(f"{'built ' if built else 'up to date'} {path}")
+        paths[n] = path
+    return paths

@@ -1,0 +1,227 @@
+"""A thin, fast handle on one FMI 2.0 co-simulation instance (fmpy's ``FMU2Slave``).
+
+Value references and ctypes buffers are prepared once, so a step of the master costs a few
+foreign calls and no Python-level conversions. Messages the FMU logs are collected and
+attached to the errors raised.
+"""
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+
+__all__ = ["FmuError", "Variable", "FmuInstance", "model_info"]
+
+_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+# fmpy's native logger proxy (which formats the variadic message) keeps one Python logger for
+# the whole process, so every instance shares one callback table that dispatches the
+# messages by instance name.
+_MESSAGES: dict[str, list[str]] = {}
+
+
+def _dispatch(env, instance_name, status, category, message):
+    name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
+    text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+    label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+    _MESSAGES.setdefault(name, []).append(f"[{label}] {text}")
+
+
+_CALLBACKS = fmi2CallbackFunctions()
+_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_dispatch)
+_CALLBACKS.allocateMemory = defaultCallbacks.allocateMemory
+_CALLBACKS.freeMemory = defaultCallbacks.freeMemory
+try:
+    from fmpy.logging import addLoggerProxy
+    addLoggerProxy(ctypes.byref(_CALLBACKS))
+except Exception:  # pragma: no cover - fmpy without its logging proxy
+    pass
+
+
+class FmuError(RuntimeError):
+    """An FMU call failed; ``messages`` holds what the FMU logged."""
+
+    def __init__(self, instance: str, what: str, messages: list[str], time: float | None = None):
+        self.instance, self.what, self.messages, self.time = instance, what, messages, time
+        reason = messages[-1] if messages else "no message logged"
+        at = f" at t = {time:.6g} s" if time is not None else ""
+        super().__init__(f"instance '{instance}'{at}: {reason}")
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    vr: int
+    type: str  # Real, Integer, Boolean, String
+    causality: str
+    variability: str
+    unit: str
+    start: object
+    description: str
+
+
+@lru_cache(maxsize=32)
+def _extracted(path: str, mtime: float) -> tuple:
+    md = read_model_description(path)
+    if md.coSimulation is None:
+        raise ValueError(f"'{path}' is not a co-simulation FMU")
+    variables = {}
+    for v in md.modelVariables:
+        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else "") or ""
+        variables[v.name] = Variable(v.name, v.valueReference, v.type, v.causality,
+                                     v.variability, unit, v.start, v.description or "")
+    return md, extract(path), variables
+
+
+def model_info(path: str | Path):
+    """(model description, unzip folder, {name: Variable}) of an FMU file (cached)."""
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"FMU file '{p}' does not exist")
+    return _extracted(str(p.resolve()), p.stat().st_mtime)
+
+
+class FmuInstance:
+    """One instantiated FMU with typed parameter setting and fast real I/O."""
+
+    def __init__(self, name: str, path: str | Path, logging_on: bool = True) -> None:
+        self.name, self.path = name, Path(path)
+        self.md, unzip, self.variables = model_info(path)
+        self.messages: list[str] = []
+        _MESSAGES[name] = self.messages  # this instance now receives the messages of its name
+        self.can_get_set_state = bool(self.md.coSimulation.canGetAndSetFMUstate)
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        try:
+            self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
+        except Exception:
+            raise FmuError(name, "instantiate", self.errors() or [f"the FMU '{self.path.name}' could "
+                                                                 "not be instantiated"]) from None
+        self._do_step = self._raw("fmi2DoStep")
+        self.time: float | None = None
+        self.failed = False
+
+    # -- logging and calls ------------------------------------------------------------------
+    def errors(self) -> list[str]:
+        """Logged messages of status error or fatal, without the status tag."""
+        out = []
+        for m in self.messages:
+            if m.startswith("[error]") or m.startswith("[fatal]"):
+                text = m.split("] ", 1)[1]
+                if "py exception" not in text.lower() and text.strip() != "unknown error":
+                    out.append(text)
+        return out
+
+    def _call(self, what, fn, *args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except FMICallException as exc:
+            self.failed = True
+            errs = self.errors() or [str(exc)]
+            raise FmuError(self.name, what, errs, self.time) from None
+
+    # -- variables ----------------------------------------------------------------------------
+    def var(self, name: str) -> Variable:
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError(f"instance '{self.name}' has no variable '{name}'; its variables are "
+                           f"{sorted(self.variables)}") from None
+
+    def set_parameters(self, values: dict) -> None:
+        """Set parameters by name, each with the type the FMU declares (before initialisation)."""
+        for name, value in values.items():
+            v = self.var(name)
+            if v.causality not in ("parameter", "input"):
+                raise ValueError(f"instance '{self.name}': '{name}' is {v.causality}, not a parameter; "
+                                 f"parameters are {sorted(self.parameter_names())}")
+            try:
+                if v.type == "Real":
+                    self._call(f"set {name}", self.fmu.setReal, [v.vr], [float(value)])
+                elif v.type == "Integer":
+                    if float(value) != int(value):
+                        raise ValueError
+                    self._call(f"set {name}", self.fmu.setInteger, [v.vr], [int(value)])
+                elif v.type == "Boolean":
+                    if not isinstance(value, bool):
+                        raise ValueError
+                    self._call(f"set {name}", self.fmu.setBoolean, [v.vr], [value])
+                else:
+                    self._call(f"set {name}", self.fmu.setString, [v.vr], [str(value)])
+            except (TypeError, ValueError):
+                raise ValueError(f"instance '{self.name}': parameter '{name}' must be a "
+                                 f"{v.type} (got {value!r})") from None
+
+    def parameter_names(self) -> list[str]:
+        return [n for n, v in self.variables.items() if v.causality == "parameter"]
+
+    def real_accessor(self, names: list[str]):
+        """(getter, setter) closures for a fixed list of Real variables, using ctypes buffers."""
+        vrs = [self.var(n).vr for n in names]
+        n = len(vrs)
+        vr_arr = (fmi2ValueReference * n)(*vrs)
+        buf = (fmi2Real * n)()
+        comp = self.fmu.component
+        get_fn, set_fn = self._raw("fmi2GetReal"), self._raw("fmi2SetReal")
+
+        def get() -> list[float]:
+            if get_fn(comp, vr_arr, n, buf) > 1:
+                self.failed = True
+                raise FmuError(self.name, "getReal", self.errors() or ["fmi2GetReal failed"], self.time)
+            return buf[:]
+
+        def set_(values) -> None:
+            buf[:] = values
+            if set_fn(comp, vr_arr, n, buf) > 1:
+                self.failed = True
+                raise FmuError(self.name, "setReal", self.errors() or ["fmi2SetReal failed"], self.time)
+
+        return get, set_
+
+    # -- life cycle ---------------------------------------------------------------------------
+    def enter_initialization(self, start_time: float = 0.0) -> None:
+        self._call("setupExperiment", self.fmu.setupExperiment, startTime=start_time)
+        self._call("enterInitializationMode", self.fmu.enterInitializationMode)
+
+    def exit_initialization(self) -> None:
+        self._call("exitInitializationMode", self.fmu.exitInitializationMode)
+
+    def _raw(self, fname: str):
+        """The bare ctypes function (fmpy's wrapper adds Python work to every call)."""
+        return self.fmu._functions[fname]
+
+    def do_step(self, t: float, h: float) -> None:
+        self.time = t
+        if self._do_step(self.fmu.component, t, h, 1) > 1:
+            self.failed = True
+            raise FmuError(self.name, "doStep", self.errors() or ["fmi2DoStep failed"], t + h)
+
+    def get_state(self):
+        return self._call("getFMUstate", self.fmu.getFMUstate)
+
+    def set_state(self, state) -> None:
+        self._call("setFMUstate", self.fmu.setFMUstate, state)
+
+    def free_state(self, state) -> None:
+        self._call("freeFMUstate", self.fmu.freeFMUstate, state)
+
+    def close(self) -> None:
+        """Terminate and free the instance, unless one of its calls failed: pythonfmu (0.7)
+        releases its Python objects when a call fails and again when the instance is freed,
+        which corrupts the host's memory; a failed instance is left allocated instead."""
+        if getattr(self, "_closed", False):
+            return
+        self._closed = True
+        if self.failed:
+            return
+        for fn in (self.fmu.terminate, self.fmu.freeInstance):
+            try:
+                fn()
+            except Exception:
+                pass

@@ -1,0 +1,111 @@
+"""The one integrator contract of every time-stepping model in pcosim.
+
+Catenary realisations, finite elements and pantographs all derive from :class:`TimeStepper`:
+the constructor validates everything, :meth:`TimeStepper.step` (in the base class) checks the
+step and the inputs, owns time and status and calls the subclass's ``_step_impl``. State
+save/restore covers the whole internal state (used by iterative coupling and FMU state).
+It lives in ``pantograph_model`` because that package is the root of the dependency graph
+(``catenary_model`` imports it, never the reverse).
+"""
+from __future__ import annotations
+
+import copy
+import math
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+__all__ = ["TimeStepper", "StepError", "HOLD_MODES"]
+
+#: How an input sample is held over a step: ``"zoh"`` the value set at the start of the step
+#: is held (FMI's default semantics); ``"foh"`` the value is the one at the end of the step
+#: and the input ramps linearly from the previous one (for iterative coupling).
+HOLD_MODES = ("zoh", "foh")
+
+
+class StepError(RuntimeError):
+    """A step could not be taken (bad step size, non-finite input or state)."""
+
+
+class TimeStepper(ABC):
+    """Base of every time-stepping model.
+
+    Subclasses define ``input_names`` and ``output_names``, set ``self._inputs`` (the current
+    input sample, ``float`` array) in their constructor, implement ``_step_impl(h)`` and
+    ``outputs()`` and list their internal arrays in ``_state_attrs``.
+    """
+
+    input_names: tuple[str, ...] = ()
+    output_names: tuple[str, ...] = ()
+    _state_attrs: tuple[str, ...] = ()
+
+    def __init__(self, hold: str = "zoh") -> None:
+        if hold not in HOLD_MODES:
+            raise ValueError(f"parameter 'hold' must be one of {HOLD_MODES} (got {hold!r})")
+        self.hold = hold
+        self.time = 0.0
+        self.n_steps = 0
+        self._inputs = np.zeros(len(self.input_names))
+        self._prev_inputs = self._inputs.copy()
+
+    # -- inputs and outputs -------------------------------------------------------------
+    def set_inputs(self, values) -> None:
+        """Set the input sample (all inputs, in ``input_names`` order)."""
+        v = np.asarray(values, dtype=float).reshape(-1)
+        if v.size != len(self.input_names):
+            raise ValueError(f"expected {len(self.input_names)} inputs {self.input_names}, got {v.size}")
+        if not np.all(np.isfinite(v)):
+            bad = [n for n, x in zip(self.input_names, v) if not math.isfinite(x)]
+            raise StepError(f"input(s) {bad} not finite at t = {self.time:.6g} s")
+        self._inputs = v.copy()
+
+    def set_input(self, name: str, value: float) -> None:
+        try:
+            i = self.input_names.index(name)
+        except ValueError:
+            raise KeyError(f"unknown input {name!r}; inputs are {list(self.input_names)}") from None
+        v = self._inputs.copy()
+        v[i] = value
+        self.set_inputs(v)
+
+    @abstractmethod
+    def outputs(self) -> np.ndarray:
+        """Current outputs, in ``output_names`` order."""
+
+    # -- time stepping ---------------------------------------------------------------------
+    def step(self, h: float) -> np.ndarray:
+        """Advance by ``h`` [s] with the current inputs; returns the outputs at the new time."""
+        h = float(h)
+        if not (math.isfinite(h) and h > 0.0):
+            raise StepError(f"step size must be > 0 s (got {h:g})")
+        self._step_impl(h)
+        self._prev_inputs = self._inputs.copy()
+        self.n_steps += 1
+        self.time += h
+        out = self.outputs()
+        if not np.all(np.isfinite(out)):
+            raise StepError(f"non-finite output at t = {self.time:.6g} s: the model diverged")
+        return out
+
+    @abstractmethod
+    def _step_impl(self, h: float) -> None:
+        """Advance the internal state by h with ``self._prev_inputs`` -> ``self._inputs``."""
+
+    # -- state -----------------------------------------------------------------------------
+    def get_state(self) -> dict:
+        """A copy of the whole internal state (arrays copied, containers deep-copied)."""
+        names = ("time", "n_steps", "_inputs", "_prev_inputs") + tuple(self._state_attrs)
+        return {n: _copy(getattr(self, n)) for n in names}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state returned by :meth:`get_state` (exactly; the state stays reusable)."""
+        for n, v in state.items():
+            setattr(self, n, _copy(v))
+
+
+def _copy(value):
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, (int, float, complex, bool, str, type(None))):
+        return value
+    return copy.deepcopy(value)
