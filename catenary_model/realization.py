@@ -233,7 +233,7 @@ class ASM2Realization(TimeStepper):
         Target relative error of the fitted receptances over 0.5-20 Hz.
     """
 
-    _state_attrs = ("x", "_buf", "_pos", "h")
+    _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h")
 
     def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
                  separation: float = 0.0, h: float | None = None, mean_forces=(0.0, 0.0),
@@ -276,7 +276,8 @@ class ASM2Realization(TimeStepper):
         # steady state under constant inputs: x = -u / a, the whole history equal to u
         self.x = -Fm[self._inp] / self._a
         self.h = None
-        self._buf = np.zeros((self.n, 0))
+        self._buf = np.zeros(0)
+        self._xu = self._xd = np.zeros(0, dtype=complex)
         self._pos = 0
         self._inputs = Fm.copy()
         self._prev_inputs = Fm.copy()
@@ -289,14 +290,28 @@ class ASM2Realization(TimeStepper):
         m = np.floor(steps + 1e-12).astype(int)
         theta = np.clip(steps - m, 0.0, 1.0)
         theta[theta < 1e-12] = 0.0
-        self._E = np.exp(self._a * self.h)
-        self._G = np.empty((self._a.size, 3), dtype=complex)
+        E = np.exp(self._a * self.h)
+        G = np.empty((self._a.size, 3), dtype=complex)
         for th in np.unique(theta):
             sel = theta == th
-            self._G[sel] = _input_weights(self._a[sel], self.h, th, self.hold)
-        self._m = m
+            G[sel] = _input_weights(self._a[sel], self.h, th, self.hold)
+        # states driven without delay use the current (and, ramped, the previous) input sample;
+        # delayed ones read three samples from the input history
+        und = (m == 0) & (theta == 0.0)
+        self._und, self._dl = np.flatnonzero(und), np.flatnonzero(~und)
+        self._Eu, self._Gu0, self._Gu1 = E[und], G[und, 0], G[und, 1]
+        self._inp_u = self._inp[und]
+        self._Ed, self._Gd = E[~und], G[~und]
         self._nbuf = int(m.max()) + 4
-        self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1)  # history: the steady force
+        self._lag = m[~und, None] + np.arange(3)
+        self._base = (self._inp[~und] * self._nbuf)[:, None]
+        self._write = np.arange(self.n) * self._nbuf
+        self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1).ravel()  # history: the steady force
+        n_out = self.n
+        self._Wu = (self._out[und][None, :] == np.arange(n_out)[:, None]).astype(float)
+        self._Wd = (self._out[~und][None, :] == np.arange(n_out)[:, None]).astype(float)
+        self._cu, self._cd = self._c[und], self._c[~und]
+        self._xu, self._xd = self.x[und].copy(), self.x[~und].copy()
 
     @property
     def n_states(self) -> int:
@@ -310,14 +325,24 @@ class ASM2Realization(TimeStepper):
         if abs(h - self.h) > 1e-9 * self.h:
             raise ParameterError(f"the ASM2 realisation was set up for steps of {self.h:g} s "
                                  f"(got {h:g} s); it does not handle variable steps")
-        self._pos = (self._pos + 1) % self._nbuf
-        self._buf[:, self._pos] = self._inputs  # newest sample: j = 0
-        idx = (self._pos - self._m[:, None] - np.arange(3)) % self._nbuf
-        u = self._buf[self._inp[:, None], idx]
-        self.x = self._E * self.x + np.einsum("ij,ij->i", self._G, u)
+        u_new = self._inputs
+        xu = self._Eu * self._xu + self._Gu0 * u_new[self._inp_u]
+        if self.hold == "foh":
+            xu += self._Gu1 * self._prev_inputs[self._inp_u]
+        self._xu = xu
+        if self._dl.size:
+            self._pos = (self._pos + 1) % self._nbuf
+            self._buf[self._write + self._pos] = u_new  # newest sample: lag 0
+            u = self._buf[(self._pos - self._lag) % self._nbuf + self._base]
+            self._xd = self._Ed * self._xd + (self._Gd * u).sum(axis=1)
 
     def outputs(self) -> np.ndarray:
-        return np.bincount(self._out, weights=(self._c * self.x).real, minlength=self.n)
+        if self.h is None:  # not stepped yet: the steady state
+            return np.bincount(self._out, weights=(self._c * self.x).real, minlength=self.n)
+        y = self._Wu @ (self._cu * self._xu).real
+        if self._dl.size:
+            y = y + self._Wd @ (self._cd * self._xd).real
+        return y
 
     def frequency_response(self, omega):
         """The realised continuous-time receptances at omega [rad/s]: dict of '11', '12', '21'."""

@@ -112,9 +112,9 @@ class CatenaryASM2(Fmi2Slave):
         span = profile.span_length
         n_tab = max(profile.z.size, 1 << int(np.ceil(np.log2(span / 0.005))))
         xs, zs = profile.resample(n_tab)  # 5 mm table of the band-limited z0
-        self._z0x = np.append(xs - xs[0], span)
-        self._z0 = np.append(zs, zs[0])
-        self._x0 = xs[0]
+        self._z0 = np.append(zs, zs[0]).tolist()  # a plain list: read twice per step
+        self._dx = span / n_tab
+        self._x0 = float(xs[0])
         self._span = span
         for name, fit in self.model.fits.items():
             self.log(f"H{name}: {fit.model.poles.size} poles, delay {fit.delay:.4f} s, max error "
@@ -123,26 +123,30 @@ class CatenaryASM2(Fmi2Slave):
         self._extra_state = {"t": 0.0}
         self._publish()
 
-    def _z0_at(self, x):
-        return np.interp(np.mod(x - self._x0, self._span), self._z0x, self._z0)
+    def _z0_at(self, x: float) -> float:
+        """Linear interpolation in the 5 mm table of the periodic initial height."""
+        s = ((x - self._x0) % self._span) / self._dx
+        i = int(s)
+        z = self._z0
+        return z[i] + (s - i) * (z[i + 1] - z[i])
 
     def _publish(self):
         t = self._extra_state["t"]
-        w = self.model.outputs()
+        w = self.model.outputs().tolist()
         x2 = self.x_start + self.speed * t
         if self.model.n == 2:
             x1, w1, w2 = x2 + self.L, w[0], w[1]
         else:
-            x1, w1, w2 = x2, w[0], w[0]
-            x2 = x1
-        self.x_1, self.x_2, self.w_1, self.w_2 = float(x1), float(x2), float(w1), float(w2)
-        z = self._z0_at(np.array([x1, x2]))
-        self.z_wire_1, self.z_wire_2 = float(z[0] + w1), float(z[1] + w2)
+            x1 = x2
+            w1 = w2 = w[0]
+        self.x_1, self.x_2, self.w_1, self.w_2 = x1, x2, w1, w2
+        self.z_wire_1 = self._z0_at(x1) + w1
+        self.z_wire_2 = self._z0_at(x2) + w2 if self.model.n == 2 else self.z_wire_1
 
     def do_step(self, current_time, step_size):
         try:
-            F = [self.F_contact_1, self.F_contact_2][: self.model.n]
-            self.model.set_inputs(F)
+            self.model.set_inputs((self.F_contact_1, self.F_contact_2) if self.model.n == 2
+                                  else (self.F_contact_1,))
             self.model.step(step_size)
         except Exception as exc:
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)

@@ -67,7 +67,7 @@ def snapshot(slave, table, model) -> dict:
     names = slave.__dict__.setdefault("_pcosim_state_names", _state_names(table))
     return {"values": {k: getattr(slave, k) for k in names},
             "model": None if model is None else model.get_state(),
-            "extra": copy.deepcopy(getattr(slave, "_extra_state", {}))}
+            "extra": dict(getattr(slave, "_extra_state", {}))}  # flat dict of scalars
 
 
 def restore(slave, state: dict, model) -> None:
@@ -75,7 +75,7 @@ def restore(slave, state: dict, model) -> None:
         setattr(slave, k, v)
     if model is not None and state["model"] is not None:
         model.set_state(state["model"])
-    slave._extra_state = copy.deepcopy(state["extra"])
+    slave._extra_state = dict(state["extra"])
 
 
 # --- a lumped pantograph of any number of masses --------------------------------------------------
@@ -129,6 +129,7 @@ class LumpedPantographSlave(Fmi2Slave):
         super().__init__(**kwargs)
         register_table(self, self.TABLE)
         self.model = None
+        self._published_for = None
 
     def exit_initialization_mode(self):
         from pantograph_model import PantographDynamics, PantographParameters
@@ -147,11 +148,13 @@ class LumpedPantographSlave(Fmi2Slave):
         self._publish()
 
     def _publish(self):
-        self.F_contact, self.z_head = (float(x) for x in self.model.outputs())
+        F, zh = self.model.outputs()
+        self.F_contact, self.z_head = float(F), float(zh)
+        self._published_for = self.z_wire
 
     def do_step(self, current_time, step_size):
         try:
-            self.model.set_inputs([self.z_wire])
+            self.model.set_inputs((self.z_wire,))
             self.model.step(step_size)
         except Exception as exc:  # reported through the FMU logger, then fmi2Error
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
@@ -160,8 +163,9 @@ class LumpedPantographSlave(Fmi2Slave):
         return True
 
     def get_real(self, vrs):
-        if self.model is not None:  # F_contact follows z_wire at once (penalty spring)
-            self.model.set_inputs([self.z_wire])
+        # F_contact follows z_wire at once (penalty spring): refresh if z_wire was set since
+        if self.model is not None and self.z_wire != self._published_for:
+            self.model.set_inputs((self.z_wire,))
             self._publish()
         return super().get_real(vrs)
 

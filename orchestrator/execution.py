@@ -7,6 +7,8 @@ step; a :class:`Recorder` observes (read-only) after every step.
 """
 from __future__ import annotations
 
+import signal
+import threading
 import time as _time
 from dataclasses import dataclass, field
 
@@ -160,7 +162,7 @@ class Iterative:
     Each iteration is a Gauss-Seidel sweep in the scenario's order; the inputs of an instance
     whose source steps after it (the torn inputs) are estimates of their end-of-step values:
     linearly extrapolated at the first iteration, then updated with Aitken's dynamic
-    relaxation (starting from ``relaxation``). FMUs with an ``interpolate_inputs`` parameter
+    relaxation (starting from ``relaxation``, then from the factor the previous step ended with). FMUs with an ``interpolate_inputs`` parameter
     ramp to the end values over the step; others get the mean of the start and end values.
     Converged when every torn input changes by less than ``tolerance`` times its change over
     the step, or after ``max_iterations`` (counted in the summary).
@@ -169,7 +171,7 @@ class Iterative:
     name = "iterative"
 
     def __init__(self, tolerance: float, max_iterations: int, relaxation: float, order: list[int]):
-        self.tol, self.max_it, self.omega0, self.order = tolerance, max_iterations, relaxation, order
+        self.tol, self.max_it, self.omega, self.order = tolerance, max_iterations, relaxation, order
         self.unconverged_steps = 0
         self.max_residual = 0.0
         self._prev = None  # torn inputs at the start of the previous step
@@ -184,17 +186,32 @@ class Iterative:
                     torn.append((i, slot))
         return torn
 
+    def _prepare(self, exe):
+        torn = self._torn(exe)
+        self._torn_slots = torn
+        # per node in sweep order: (node, [(slot, torn index or None, source node, source output)])
+        plan = []
+        for i in self.order:
+            node = exe.nodes[i]
+            slots = []
+            for slot, (j, k) in enumerate(node.sources):
+                slots.append((torn.index((i, slot)) if (i, slot) in torn else None, j, k))
+            plan.append((node, slots))
+        self._plan = plan
+
     def step(self, exe: Execution) -> int:
         t, h = exe.time, exe.step_ticks / TICKS_PER_SECOND
         nodes = exe.nodes
-        if not hasattr(self, "_torn_slots"):
-            self._torn_slots = self._torn(exe)
-        torn = self._torn_slots
+        if not hasattr(self, "_plan"):
+            self._prepare(exe)
+        plan, torn = self._plan, self._torn_slots
         states = [n.inst.get_state() for n in nodes]
-        start_in = [np.asarray(n.gather(nodes), dtype=float) for n in nodes]
-        u0 = np.array([start_in[i][s] for i, s in torn])
-        U = 2.0 * u0 - self._prev if self._prev is not None else u0.copy()
-        omega, r_old = self.omega0, None
+        start_in = [n.gather(nodes) for n in nodes]
+        u0 = [start_in[i][s] for i, s in torn]
+        prev = self._prev
+        U = [2.0 * a - b for a, b in zip(u0, prev)] if prev is not None else list(u0)
+        omega = self.omega
+        r_old = None
         it = 0
         try:
             while True:
@@ -202,38 +219,38 @@ class Iterative:
                 if it > 1:
                     for node, st in zip(nodes, states):
                         node.inst.set_state(st)
-                est = {key: U[k] for k, key in enumerate(torn)}
-                for i in self.order:
-                    node = nodes[i]
-                    if node.in_names:
-                        u = np.asarray(node.gather(nodes), dtype=float)
-                        for slot in range(u.size):
-                            if (i, slot) in est:
-                                u[slot] = est[(i, slot)]
-                        node.set_in(0.5 * (u + start_in[i]) if node.hold_midpoint else u)
+                for node, slots in plan:
+                    if slots:
+                        u = [U[ti] if ti is not None else nodes[j].out[k] for ti, j, k in slots]
+                        if node.hold_midpoint:
+                            u = [0.5 * (a + b) for a, b in zip(u, start_in[nodes.index(node)])]
+                        node.set_in(u)
                     node.inst.do_step(t, h)
                     node.out = node.get_out()
                 if not torn:
                     break
-                new = np.array([nodes[i].gather(nodes)[s] for i, s in torn])
-                r = new - U
-                scale = np.maximum(np.abs(new - u0), 1e-14 * np.abs(new) + 1e-300)
-                res = float(np.max(np.abs(r) / scale))
+                new = [nodes[j].out[k] for j, k in (nodes[i].sources[s] for i, s in torn)]
+                r = [a - b for a, b in zip(new, U)]
+                res = max(abs(ri) / max(abs(a - b), 1e-14 * abs(a) + 1e-300)
+                          for ri, a, b in zip(r, new, u0))
                 if res <= self.tol or it >= self.max_it:
                     if res > self.tol:
                         self.unconverged_steps += 1
                         self.max_residual = max(self.max_residual, res)
                     break
                 if r_old is not None:  # Aitken's dynamic relaxation
-                    dr = r - r_old
-                    den = float(dr @ dr)
+                    dr = [a - b for a, b in zip(r, r_old)]
+                    den = sum(d * d for d in dr)
                     if den > 0:
-                        omega = -omega * float(r_old @ dr) / den
-                U = U + omega * r
+                        omega = -omega * sum(a * d for a, d in zip(r_old, dr)) / den
+                U = [a + omega * b for a, b in zip(U, r)]
                 r_old = r
         finally:
             for node, st in zip(nodes, states):
                 node.inst.free_state(st)
+        # the relaxation that converged is the best first guess for the next step
+        if 0.0 < omega < 2.0:
+            self.omega = omega
         self._prev = u0
         exe.tick += exe.step_ticks
         return it
@@ -307,13 +324,22 @@ class Recorder:
 
 def simulate(exe: Execution, algorithm, recorder: Recorder, n_steps: int, progress=None) -> RunOutcome:
     """Run ``n_steps`` communication steps; stops cleanly on Ctrl-C or an FMU failure,
-    keeping what was recorded."""
+    keeping what was recorded.
+
+    Ctrl-C only sets a flag that is checked between steps: a KeyboardInterrupt raised inside
+    an FMU's own Python code (pythonfmu runs in this interpreter) would break the FMU."""
     out = RunOutcome()
     recorder.observe(exe, 0)
     t0 = _time.perf_counter()
     iters = np.zeros(n_steps, dtype=np.int32)
+    stop = []
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, lambda *_: stop.append(True))
     try:
         for k in range(1, n_steps + 1):
+            if stop:
+                raise KeyboardInterrupt
             iters[k - 1] = algorithm.step(exe)
             recorder.observe(exe, k)
             out.steps = k
@@ -324,6 +350,9 @@ def simulate(exe: Execution, algorithm, recorder: Recorder, n_steps: int, progre
     except FmuError as exc:
         out.status, out.message = "failed", str(exc)
         out.failed_instance, out.failed_time = exc.instance, exc.time
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     out.wall_time = _time.perf_counter() - t0
     out.iterations = iters[: out.steps]
     if progress is not None:

@@ -35,7 +35,7 @@ class PantographDynamics(TimeStepper):
 
     input_names = ("z_wire",)
     output_names = ("F_contact", "z_head")
-    _state_attrs = ("x", "_contact")
+    _state_attrs = ("_X", "_contact")
 
     def __init__(self, params: PantographParameters, z_wire0: float = 0.0, hold: str = "zoh") -> None:
         super().__init__(hold=hold)
@@ -63,7 +63,9 @@ class PantographDynamics(TimeStepper):
         self._cache: dict = {}
         self.z_wire0 = float(z_wire0)
         self.z_head0 = self.z_wire0 + params.F_static / kh
-        self.x = np.zeros(2 * n)
+        # augmented state [x, dz0, dz1, 1]: a step is one product with [Phi, G0, G1, Gc]
+        self._X = np.zeros(2 * n + 3)
+        self._X[-1] = 1.0
         self._contact = params.F_static > 0
         self._inputs = np.array([self.z_wire0])
         self._prev_inputs = self._inputs.copy()
@@ -88,25 +90,41 @@ class PantographDynamics(TimeStepper):
         Gu = E[:m, m]        # response to a held unit u
         Gr = E[:m, m + 2]    # response to the unit ramp (u1 - u0)
         Gc = E[:m, m + 1]
-        out = (Phi, Gu - Gr, Gr, Gc)  # u0 (Gu - Gr) + u1 Gr
+        out = np.column_stack([Phi, Gu - Gr, Gr, Gc])  # u0 (Gu - Gr) + u1 Gr
         if len(self._cache) < 64:
             self._cache[key] = out
         return out
 
+    @property
+    def x(self) -> np.ndarray:
+        """Displacements and velocities of the masses from the static state [m, m/s]."""
+        return self._X[:-3]
+
     def _advance(self, x, contact, h, dz0, dz1):
-        Phi, G0, G1, Gc = self._disc(contact, h)
-        return Phi @ x + G0 * dz0 + G1 * dz1 + Gc
+        X = self._X.copy()
+        X[:-3], X[-3], X[-2] = x, dz0, dz1
+        return self._disc(contact, h) @ X
 
     def _gap(self, x, dz) -> float:
         return self.params.F_static + self.params.k_h * (x[0] - dz)
 
     # -- the contract ---------------------------------------------------------------------------
     def _step_impl(self, h: float) -> None:
-        z1 = self._inputs[0]
-        z0 = self._prev_inputs[0] if self.hold == "foh" else z1
+        z1 = float(self._inputs[0])
+        z0 = float(self._prev_inputs[0]) if self.hold == "foh" else z1
         dz0, dz1 = z0 - self.z_wire0, z1 - self.z_wire0
-        x, t_done = self.x, 0.0
-        contact = self._gap(x, dz0) > 0.0
+        X = self._X
+        contact = self._gap(X, dz0) > 0.0
+        # fast path: no contact switch within the step (the usual case)
+        hit = self._cache.get((contact, h))
+        if hit is not None:
+            X[-3], X[-2] = dz0, dz1
+            xe = hit @ X
+            if (self._gap(xe, dz1) > 0.0) == contact:
+                X[:-3] = xe
+                self._contact = contact
+                return
+        x, t_done = X[:-3].copy(), 0.0
         for _ in range(8):  # at most a few switches per step
             rem = h - t_done
             u0 = dz0 + (dz1 - dz0) * t_done / h
@@ -133,13 +151,14 @@ class PantographDynamics(TimeStepper):
             contact = not contact
         else:
             raise StepError(f"contact chatters: more than 8 switches in one step at t = {self.time:.6g} s")
-        self.x = x
+        X[:-3] = x
         self._contact = self._gap(x, dz1) > 0.0
 
     def outputs(self) -> np.ndarray:
         """(F_contact, z_head) for the current state and the current wire-height input."""
-        dz = self._inputs[0] - self.z_wire0
-        return np.array([max(0.0, self._gap(self.x, dz)), self.z_head0 + self.x[0]])
+        y0 = float(self._X[0])
+        F = self.params.F_static + self.params.k_h * (y0 - (float(self._inputs[0]) - self.z_wire0))
+        return np.array([F if F > 0.0 else 0.0, self.z_head0 + y0])
 
     @property
     def in_contact(self) -> bool:

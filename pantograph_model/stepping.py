@@ -51,13 +51,13 @@ class TimeStepper(ABC):
     # -- inputs and outputs -------------------------------------------------------------
     def set_inputs(self, values) -> None:
         """Set the input sample (all inputs, in ``input_names`` order)."""
-        v = np.asarray(values, dtype=float).reshape(-1)
+        v = np.array(values, dtype=float).reshape(-1)  # a new array: _inputs is never mutated
         if v.size != len(self.input_names):
             raise ValueError(f"expected {len(self.input_names)} inputs {self.input_names}, got {v.size}")
-        if not np.all(np.isfinite(v)):
+        if not math.isfinite(v.sum()):
             bad = [n for n, x in zip(self.input_names, v) if not math.isfinite(x)]
             raise StepError(f"input(s) {bad} not finite at t = {self.time:.6g} s")
-        self._inputs = v.copy()
+        self._inputs = v
 
     def set_input(self, name: str, value: float) -> None:
         try:
@@ -79,11 +79,11 @@ class TimeStepper(ABC):
         if not (math.isfinite(h) and h > 0.0):
             raise StepError(f"step size must be > 0 s (got {h:g})")
         self._step_impl(h)
-        self._prev_inputs = self._inputs.copy()
+        self._prev_inputs = self._inputs
         self.n_steps += 1
         self.time += h
         out = self.outputs()
-        if not np.all(np.isfinite(out)):
+        if not math.isfinite(out.sum()):
             raise StepError(f"non-finite output at t = {self.time:.6g} s: the model diverged")
         return out
 

@@ -31,9 +31,16 @@ How the two masters line up (read from libcosim 0.11's ``fixed_step_algorithm``,
   state at t_k in both, including the pantograph's direct feedthrough
   F_contact(state(t_k), z_wire(t_{k-1})). Step 0 is the state after initialisation.
 
-With the same FMU code fed the same double inputs the results are bit-identical; the
-tolerance 1e-9 (relative to the largest value) only allows for a future change in the order
-of floating-point operations in either master.
+Tolerance. Initialisation and step 1 are bit-identical. They are not bit-identical later
+because libcosim passes fmi2DoStep the step size as a difference of doubles,
+``double(t_{k+1}) - double(t_k)`` (t counted in integer ns), which differs from 0.001 by up to
+1.1e-16 s (11 distinct values over 3 s); we pass ``step_ticks / 1e9`` = 0.001 every step. The
+catenary's contact position x = v (t_k + h) is then off by an ulp now and then (|dx| <= 6e-14
+m) and the pantograph discretises with a step a few ulps off. Measured over 3 s: max
+|dF| = 8.7e-11 N on ~200 N (4e-13 relative), max |dz_wire| = 1.8e-15 m. The test asks for
+1e-9 relative to the largest value: ~2000 times the measured round-off, and still about 7
+orders of magnitude below any real difference in the scheme (without the step-2 alignment,
+for instance, the force differs by 6.8 N).
 """
 from __future__ import annotations
 

@@ -1,0 +1,217 @@
+"""Overhead of the co-simulation master per communication step, ours beside libcosim's.
+
+    python benchmarks/master_overhead.py
+
+Two trivial pythonfmu FMUs (benchmarks/trivial_fmus: a source ``y = 0.5 u + 1`` and a sink
+``y = u``) connected in a loop are run for N_STEPS steps of 1 ms by
+
+* our master: ``run_scenario`` of a scenario TOML naming the built FMU files, algorithms
+  "jacobi" and "gauss-seidel" (its recorder stores both outputs every step);
+* libcosim (libcosimpy): a fixed-step execution of the same FMU files with the same two
+  connections, stepped by one ``step(N_STEPS)`` call, without and with a time-series
+  observer of both outputs;
+* bare: the two FMUs' ``fmi2DoStep`` called through fmpy's ctypes functions in a Python loop,
+  no inputs or outputs exchanged - the FMU work every master has to pay.
+
+Each figure is the best of REPEAT runs of the stepping alone (building, instantiation and
+initialisation excluded), in microseconds per communication step. The master overhead is
+total - bare. The bare loop includes the ctypes cost of the two calls (also measured, as
+``ctypes_floor``: two calls of the FMU's C function ``fmi2GetTypesPlatform``, which does not
+enter Python); our master pays that cost too, libcosim calls from C++ and does not, so
+"overhead = total - bare" is exact for ours and, for libcosim, understates it by about
+``ctypes_floor`` (``libcosim_overhead_upper`` adds it back). Everything is built into a
+temporary folder; prints one JSON object.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+N_STEPS = 20_000
+STEP = 1e-3  # s
+STEP_NS = 1_000_000
+REPEAT = 3
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+FMU_SCRIPTS = {"source": ("PcosimBenchSource", HERE / "trivial_fmus" / "pcosim_bench_source.py"),
+               "sink": ("PcosimBenchSink", HERE / "trivial_fmus" / "pcosim_bench_sink.py")}
+SUPPORT = REPO / "fmus" / "pcosim_fmu_support.py"  # pin_globals (pythonfmu 0.7 refcount bug)
+CONNECTIONS = [("source.y", "sink.u"), ("sink.y", "source.u")]
+
+
+def build(out: Path) -> dict[str, Path]:
+    from pythonfmu.builder import FmuBuilder
+
+    paths = {}
+    sys.path.insert(0, str(SUPPORT.parent))  # the builder imports the script, which imports the support
+    try:
+        for inst, (cls, script) in FMU_SCRIPTS.items():
+            dest = out / inst
+            dest.mkdir(parents=True)
+            fmu = FmuBuilder.build_FMU(script, dest=dest, project_files=[SUPPORT], needsExecutionTool=False,
+                                       canHandleVariableCommunicationStepSize=True)
+            paths[inst] = Path(fmu)
+            assert paths[inst].name == f"{cls}.fmu", paths[inst]
+    finally:
+        sys.path.remove(str(SUPPORT.parent))
+    return paths
+
+
+def write_scenario(out: Path, paths: dict[str, Path]) -> Path:
+    lines = ['title = "master overhead: two trivial FMUs in a loop"',
+             "connections = [" + ", ".join(f'["{a}", "{b}"]' for a, b in CONNECTIONS) + "]",
+             "", "[run]", f"stop_time = {N_STEPS * STEP!r}", f"step = {STEP!r}", ""]
+    for inst, path in paths.items():
+        lines += ["[[instances]]", f'name = "{inst}"', f'fmu = "{path.as_posix()}"', ""]
+    p = out / "overhead.toml"
+    p.write_text("\n".join(lines))
+    return p
+
+
+def time_ours(scenario: Path, algorithm: str) -> tuple[float, float]:
+    from orchestrator.run import run_scenario
+
+    r = run_scenario(scenario, algorithm=algorithm, progress=False, write_plots=False)
+    assert r.outcome.status == "completed" and r.outcome.steps == N_STEPS, r.outcome.message
+    return r.outcome.wall_time, float(r.data["source.y"][-1])
+
+
+def time_libcosim(paths: dict[str, Path], observe: bool) -> tuple[float, float | None]:
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    exe = CosimExecution.from_step_size(STEP_NS)
+    slaves, index, refs = {}, {}, {}
+    for inst, path in paths.items():
+        slaves[inst] = CosimLocalSlave(str(path), inst)
+        index[inst] = exe.add_local_slave(slaves[inst])
+        assert index[inst] >= 0
+        for v in exe.slave_variables(index[inst]):
+            refs[f"{inst}.{v.name.decode()}"] = (index[inst], v.reference)
+    for a, b in CONNECTIONS:
+        assert exe.connect_real_variables(*refs[a], *refs[b]) == 0
+    obs = None
+    if observe:
+        obs = CosimObserver.create_time_series(buffer_size=N_STEPS + 16)
+        assert exe.add_observer(obs)
+        for name in ("source.y", "sink.y"):
+            assert obs.start_time_series(*refs[name], CosimVariableType.REAL)
+    assert exe.step(1)  # libcosim initialises inside its first step: keep that out of the timing
+    t0 = time.perf_counter()
+    assert exe.step(N_STEPS - 1)
+    wall = (time.perf_counter() - t0) * N_STEPS / (N_STEPS - 1)
+    assert exe.status().current_time == N_STEPS * STEP_NS
+    last = None
+    if obs is not None:
+        last = obs.time_series_real_samples(*refs["source.y"], from_step=N_STEPS, sample_count=1)[2][0]
+    del exe, obs
+    slaves.clear()
+    return wall, last
+
+
+def _instances(paths):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    out = []
+    for inst, path in paths.items():
+        md = read_model_description(str(path))
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=inst)
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        out.append(fmu)
+    return out
+
+
+def time_bare(paths: dict[str, Path]) -> tuple[float, float]:
+    """(two fmi2DoStep per step, two ctypes calls of a C-only FMU function per step) [s]."""
+    fmus = _instances(paths)
+    try:
+        (c1, c2) = (f.component for f in fmus)
+        (d1, d2) = (f._functions["fmi2DoStep"] for f in fmus)  # the bare ctypes functions
+        t, h = 0.0, STEP
+        t0 = time.perf_counter()
+        for k in range(N_STEPS):
+            t = k * h
+            d1(c1, t, h, 1)
+            d2(c2, t, h, 1)
+        bare = time.perf_counter() - t0
+        g1 = fmus[0]._functions["fmi2GetTypesPlatform"]
+        g2 = fmus[1]._functions["fmi2GetTypesPlatform"]
+        t0 = time.perf_counter()
+        for k in range(N_STEPS):
+            t = k * h
+            g1()
+            g2()
+        floor = time.perf_counter() - t0
+    finally:
+        for f in fmus:
+            f.terminate()
+            f.freeInstance()
+    return bare, floor
+
+
+def best(fn, *args):
+    runs = [fn(*args) for _ in range(REPEAT)]
+    return min(r[0] for r in runs), runs[-1][1]
+
+
+def main() -> None:
+    t_start = time.perf_counter()
+    sys.path.insert(0, str(REPO))  # a fresh clone without `pip install -e .`
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    log_output_level(CosimLogLevel.WARNING)
+
+    with tempfile.TemporaryDirectory(prefix="pcosim_overhead_") as tmp:
+        tmp = Path(tmp)
+        paths = build(tmp)
+        scenario = write_scenario(tmp, paths)
+        us = lambda s: round(1e6 * s / N_STEPS, 2)  # noqa: E731
+        bare_runs = [time_bare(paths) for _ in range(REPEAT)]
+        bare, floor = min(b for b, _ in bare_runs), min(f for _, f in bare_runs)
+        ours_j, y_j = best(time_ours, scenario, "jacobi")
+        ours_gs, y_gs = best(time_ours, scenario, "gauss-seidel")
+        lc, _ = best(time_libcosim, paths, False)
+        lc_obs, y_lc = best(time_libcosim, paths, True)
+
+    per_step = {"ours_jacobi": us(ours_j), "ours_gauss_seidel": us(ours_gs), "libcosim": us(lc),
+                "libcosim_with_observer": us(lc_obs), "bare_fmi2DoStep_x2": us(bare), "ctypes_floor_x2": us(floor)}
+    b = per_step["bare_fmi2DoStep_x2"]
+    overhead = {"ours_jacobi": round(per_step["ours_jacobi"] - b, 2),
+                "ours_gauss_seidel": round(per_step["ours_gauss_seidel"] - b, 2),
+                "libcosim": round(per_step["libcosim"] - b, 2),
+                "libcosim_with_observer": round(per_step["libcosim_with_observer"] - b, 2)}
+    overhead["libcosim_overhead_upper"] = round(overhead["libcosim"] + per_step["ctypes_floor_x2"], 2)
+    import fmpy
+    import libcosimpy.__about__ as lc_about
+    import pythonfmu
+    out = {
+        "what": "master overhead per communication step, two trivial pythonfmu FMUs in a loop",
+        "n_steps": N_STEPS, "step_s": STEP, "timing": f"best of {REPEAT}, stepping only, microseconds per step",
+        "us_per_step": per_step,
+        "overhead_us_per_step": overhead,
+        "ratio_libcosim_to_ours_jacobi_overhead": round(overhead["libcosim"] / overhead["ours_jacobi"], 2),
+        "ours_lower": overhead["ours_jacobi"] < overhead["libcosim"]
+                      and overhead["ours_gauss_seidel"] < overhead["libcosim"],
+        "final_source_y": {"ours_jacobi": y_j, "ours_gauss_seidel": y_gs, "libcosim": y_lc},
+        "versions": {"python": platform.python_version(), "fmpy": fmpy.__version__,
+                     "pythonfmu": pythonfmu.__version__, "libcosimpy": getattr(lc_about, "__version__", "?")},
+        "cpus": os.cpu_count(),
+        "benchmark_wall_s": round(time.perf_counter() - t_start, 1),
+    }
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

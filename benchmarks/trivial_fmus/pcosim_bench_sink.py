@@ -1,0 +1,27 @@
+"""FMU `PcosimBenchSink` for benchmarks/master_overhead.py: the least work an FMU can do.
+
+Input ``u``, output ``y``; a step sets ``y = u`` (it hands the source's output back to it).
+Bundles ``pcosim_fmu_support`` only for ``pin_globals`` (see pcosim_bench_source.py).
+"""
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+from pcosim_fmu_support import pin_globals
+
+
+class PcosimBenchSink(Fmi2Slave):
+    author = "pcosim"
+    description = "trivial benchmark FMU: y = u each step"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.u = 0.0
+        self.y = 0.0
+        self.register_variable(Real("u", causality=Fmi2Causality.input, variability=Fmi2Variability.continuous))
+        self.register_variable(Real("y", causality=Fmi2Causality.output, variability=Fmi2Variability.continuous))
+
+    def do_step(self, current_time, step_size):
+        self.y = self.u
+        return True
+
+
+pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
