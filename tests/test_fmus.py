@@ -36,13 +36,27 @@ def test_valid_with_units_and_structure(fmu_dir, name):
 
 
 def test_model_code_is_bundled(fmu_dir):
-    """A fresh Python that imports only fmpy runs the FMU on the code inside it."""
+    """A fresh Python that imports only fmpy runs the FMU on the code inside it.
+
+    (fmpy's simulate_fmu is not used: it unloads the shared library at the end, and
+    pythonfmu's library cannot be unloaded from a Python host that goes on running.)"""
     code = textwrap.dedent(f"""
         import sys
         sys.path = [p for p in sys.path if 'work/main' not in p]
-        from fmpy import simulate_fmu
-        r = simulate_fmu(r'{fmu_dir / "CatenaryASM2.fmu"}', stop_time=0.01, step_size=1e-3,
-                         output=['z_wire_1'])
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        fn = r'{fmu_dir / "CatenaryASM2.fmu"}'
+        md = read_model_description(fn)
+        f = FMU2Slave(guid=md.guid, unzipDirectory=extract(fn),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName='x')
+        f.instantiate()
+        f.setupExperiment(startTime=0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        for k in range(10):
+            f.doStep(k * 1e-3, 1e-3)
+        f.terminate()
+        f.freeInstance()
         import catenary_model
         print(catenary_model.__file__)
     """)
