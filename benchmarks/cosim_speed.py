@@ -71,9 +71,14 @@ def main() -> None:
             sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml")
             if args.quick:
                 sc = sc.with_run(stop_time=10.0)
-            t0 = time.perf_counter()
-            res = run_scenario(sc, build_dir=fmu_dir, progress=False)
-            total = time.perf_counter() - t0
+            best = None
+            for _ in range(2):  # best of two: the first run in a process is often slower
+                t0 = time.perf_counter()
+                res = run_scenario(sc, build_dir=fmu_dir, progress=False)
+                total = time.perf_counter() - t0
+                if best is None or res.summary["wall_time_s"] < best[0].summary["wall_time_s"]:
+                    best = (res, total)
+            res, total = best
             s = res.summary
             result[name] = {
                 "algorithm": s["settings"]["algorithm"], "step_s": s["settings"]["step_s"],

@@ -11,9 +11,10 @@ notes), and ``tau`` a transport delay chosen for the waves that travel between t
 pantographs. The fit is checked on a second, denser grid from 0.5 to 20 Hz.
 
 In time each pole is one complex state, ``x' = a x + u(t - tau)``; a step integrates it
-exactly for an input held over the step ("zoh", FMI's default) or ramped linearly between
-samples ("foh", the input given at the end of the step). The delayed input is the same
-held or ramped signal, shifted by ``tau``: a sum of at most three past samples per state.
+exactly for an input held over the step ("zoh", FMI's default), ramped linearly between
+samples ("foh") or following the parabola through the newest three ("quadratic"); with
+foh/quadratic the input given is the value at the end of the step. The delayed input is the
+same signal shifted by ``tau``: a sum of at most four past samples per state.
 """
 from __future__ import annotations
 
@@ -184,28 +185,66 @@ def _phi2(x):
     return np.where(small, series, out)
 
 
-def _piece(a, h, s0, s1, v0, v1):
-    """Integral over s in [s0, s1] of exp(a (h - s)) times the line from v0 to v1."""
+def _phi3(x):
+    small = np.abs(x) < 5e-2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = (np.expm1(x) - x - 0.5 * x * x) / (x * x * x)
+    series = 1 / 6 + x / 24 + x**2 / 120 + x**3 / 720 + x**4 / 5040 + x**5 / 40320
+    return np.where(small, series, out)
+
+
+def _piece(a, h, s0, s1, c0, c1=0.0, c2=0.0):
+    """Integral over s in [s0, s1] of exp(a (h - s)) (c0 + c1 q + c2 q^2), q = (s - s0)/(s1 - s0)."""
     d = s1 - s0
     if d <= 0:
         return np.zeros_like(a)
     x = a * d
-    E1 = np.exp(a * (h - s1))
-    return E1 * d * (v0 * _phi1(x) + (v1 - v0) * _phi2(x))
+    return np.exp(a * (h - s1)) * d * (c0 * _phi1(x) + c1 * _phi2(x) + 2.0 * c2 * _phi3(x))
+
+
+_Q = np.linalg.inv(np.array([[1.0, 0.0, 0.0], [1.0, 0.5, 0.25], [1.0, 1.0, 1.0]]))
+
+
+def _lagrange_piece(a, h, s0, s1, nodes):
+    """Weights of the samples at positions ``nodes`` [s] for the interpolant through them,
+    integrated against exp(a (h - s)) over [s0, s1]."""
+    nodes = np.asarray(nodes, dtype=float)
+    out = []
+    for k in range(nodes.size):
+        others = np.delete(nodes, k)
+
+        def basis(s):
+            return np.prod([(s - o) / (nodes[k] - o) for o in others])
+
+        vals = np.array([basis(s0), basis(0.5 * (s0 + s1)), basis(s1)])
+        c0, c1, c2 = _Q @ vals
+        out.append(_piece(a, h, s0, s1, c0, c1, c2))
+    return out
 
 
 def _input_weights(a, h, theta, hold):
-    """Weights of input samples m, m+1, m+2 back for a delay (m + theta) h, one row per pole."""
+    """Weights of input samples m, m+1, m+2, m+3 back (columns) for a delay (m + theta) h.
+
+    zoh: sample j is held over [t_n - j h + tau, t_n - (j - 1) h + tau); foh/quadratic: sample j
+    sits at s = (1 - j + m + theta) h (s from the start of the step) and the input between two
+    samples is the line through them, or the parabola through them and the one before.
+    """
     t = theta * h
+    G = np.zeros((a.size, 4), dtype=complex)
     if hold == "zoh":
-        g0 = _piece(a, h, t, h, 1.0, 1.0)
-        g1 = _piece(a, h, 0.0, t, 1.0, 1.0)
-        g2 = np.zeros_like(a)
-    else:
-        g0 = _piece(a, h, t, h, 0.0, 1.0 - theta)
-        g1 = _piece(a, h, 0.0, t, 1.0 - theta, 1.0) + _piece(a, h, t, h, 1.0, theta)
-        g2 = _piece(a, h, 0.0, t, theta, 0.0)
-    return np.stack([g0, g1, g2], axis=1)
+        G[:, 0] = _piece(a, h, t, h, 1.0)
+        G[:, 1] = _piece(a, h, 0.0, t, 1.0)
+        return G
+    deg = 1 if hold == "foh" else 2
+    pos = lambda j: (1 - j + theta) * h  # noqa: E731  (j counted from m)
+    # piece [t, h] lies between samples 1 (at t) and 0 (at h + t); piece [0, t] between 2 and 1
+    for lo, hi, newest in ((t, h, 0), (0.0, t, 1)):
+        if hi - lo <= 0:
+            continue
+        lags = list(range(newest + deg, newest - 1, -1))
+        for j, w in zip(lags, _lagrange_piece(a, h, lo, hi, [pos(j) for j in lags])):
+            G[:, j] += w
+    return G
 
 
 class ASM2Realization(TimeStepper):
@@ -281,6 +320,7 @@ class ASM2Realization(TimeStepper):
         self._pos = 0
         self._inputs = Fm.copy()
         self._prev_inputs = Fm.copy()
+        self._prev2_inputs = Fm.copy()
         if h is not None:
             self._set_step(h)
 
@@ -291,7 +331,7 @@ class ASM2Realization(TimeStepper):
         theta = np.clip(steps - m, 0.0, 1.0)
         theta[theta < 1e-12] = 0.0
         E = np.exp(self._a * self.h)
-        G = np.empty((self._a.size, 3), dtype=complex)
+        G = np.empty((self._a.size, 4), dtype=complex)
         for th in np.unique(theta):
             sel = theta == th
             G[sel] = _input_weights(self._a[sel], self.h, th, self.hold)
@@ -299,11 +339,11 @@ class ASM2Realization(TimeStepper):
         # delayed ones read three samples from the input history
         und = (m == 0) & (theta == 0.0)
         self._und, self._dl = np.flatnonzero(und), np.flatnonzero(~und)
-        self._Eu, self._Gu0, self._Gu1 = E[und], G[und, 0], G[und, 1]
+        self._Eu, self._Gu0, self._Gu1, self._Gu2 = E[und], G[und, 0], G[und, 1], G[und, 2]
         self._inp_u = self._inp[und]
         self._Ed, self._Gd = E[~und], G[~und]
-        self._nbuf = int(m.max()) + 4
-        self._lag = m[~und, None] + np.arange(3)
+        self._nbuf = int(m.max()) + 5
+        self._lag = m[~und, None] + np.arange(4)
         self._base = (self._inp[~und] * self._nbuf)[:, None]
         self._write = np.arange(self.n) * self._nbuf
         self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1).ravel()  # history: the steady force
@@ -327,8 +367,10 @@ class ASM2Realization(TimeStepper):
                                  f"(got {h:g} s); it does not handle variable steps")
         u_new = self._inputs
         xu = self._Eu * self._xu + self._Gu0 * u_new[self._inp_u]
-        if self.hold == "foh":
+        if self.hold != "zoh":
             xu += self._Gu1 * self._prev_inputs[self._inp_u]
+            if self.hold == "quadratic":
+                xu += self._Gu2 * self._prev2_inputs[self._inp_u]
         self._xu = xu
         if self._dl.size:
             self._pos = (self._pos + 1) % self._nbuf

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
-from pcosim_fmu_support import Fmi2Status, pin_globals, register_table, restore, snapshot
+from pcosim_fmu_support import Fmi2Status, hold_mode, pin_globals, register_table, restore, snapshot
 
 _TABLE = [
     # name, causality, variability, unit, description, start
@@ -42,9 +42,9 @@ _TABLE = [
     ("span_length", "parameter", "fixed", "m", "span length for z0_harmonics", 65.0),
     ("z0_mean", "parameter", "fixed", "m", "mean initial height for z0_harmonics", 5.3),
     ("fit_tolerance", "parameter", "fixed", "", "target relative error of the fitted receptances, 0.5-20 Hz", 1e-3),
-    ("interpolate_inputs", "parameter", "fixed", "",
-     "false: forces are held over a step (FMI default); true: they are the values at the end of "
-     "the step and ramp from the previous ones", False),
+    ("input_interpolation", "parameter", "fixed", "",
+     "0: forces are held over a step (FMI default); 1: they are the values at the end of the step "
+     "and ramp from the previous ones; 2: the parabola through them and the two previous", 0),
 ]
 
 _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2")}
@@ -103,7 +103,7 @@ class CatenaryASM2(Fmi2Slave):
                                               samples=max(520, 4 * nmax + 8))
             self.model = ASM2Realization(params, self.speed, int(self.n_pantographs), self.L,
                                          mean_forces=(self.F_mean, self.F_mean),
-                                         hold="foh" if self.interpolate_inputs else "zoh",
+                                         hold=hold_mode(self.input_interpolation),
                                          tol=self.fit_tolerance)
         except ValueError as exc:
             self.log(str(exc), Fmi2Status.error)

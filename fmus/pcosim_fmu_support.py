@@ -13,7 +13,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, St
 from pythonfmu.enums import Fmi2Status
 
 __all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
-           "pin_globals"]
+           "pin_globals", "hold_mode"]
 
 _PINS: list = []
 
@@ -34,6 +34,14 @@ _CAUS = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
          "output": Fmi2Causality.output, "local": Fmi2Causality.local}
 _VAR = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
         "continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete}
+
+
+def hold_mode(input_interpolation: int) -> str:
+    """FMU parameter ``input_interpolation`` (0, 1, 2) -> the models' hold mode."""
+    modes = {0: "zoh", 1: "foh", 2: "quadratic"}
+    if input_interpolation not in modes:
+        raise ValueError(f"parameter 'input_interpolation' must be 0, 1 or 2 (got {input_interpolation})")
+    return modes[input_interpolation]
 
 
 def _attr(name: str) -> str:
@@ -118,9 +126,9 @@ class LumpedPantographSlave(Fmi2Slave):
             ("k_h", "parameter", "fixed", "N/m", "penalty contact stiffness", float(d["k_h"])),
             ("F_static", "parameter", "fixed", "N", "static uplift on the lowest mass (the mean contact force)",
              float(d["F_static"])),
-            ("interpolate_inputs", "parameter", "fixed", "",
-             "false: z_wire is held over a step (FMI default); true: it is the value at the end of the "
-             "step and ramps from the previous one", False),
+            ("input_interpolation", "parameter", "fixed", "",
+             "0: z_wire is held over a step (FMI default); 1: it is the value at the end of the step "
+             "and ramps from the previous one; 2: the parabola through it and the two previous", 0),
         ]
         cls.TABLE = rows
         cls.N_MASSES = n
@@ -141,7 +149,7 @@ class LumpedPantographSlave(Fmi2Slave):
                 k=tuple(getattr(self, f"k_{i + 1}") for i in range(n)),
                 k_h=self.k_h, F_static=self.F_static, name=type(self).__name__)
             self.model = PantographDynamics(params, z_wire0=self.z_wire,
-                                            hold="foh" if self.interpolate_inputs else "zoh")
+                                            hold=hold_mode(self.input_interpolation))
         except ValueError as exc:
             self.log(str(exc), Fmi2Status.error)
             raise

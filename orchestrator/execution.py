@@ -49,7 +49,8 @@ class _Node:
 class Execution:
     """Instances of a validated scenario, connected, in initialisation then stepping."""
 
-    def __init__(self, scenario: Scenario, paths: dict, algorithm: str | None = None) -> None:
+    def __init__(self, scenario: Scenario, paths: dict, algorithm: str | None = None,
+                 observed: list[str] = ()) -> None:
         self.scenario = scenario
         self.algorithm_name = algorithm or scenario.run.algorithm
         self.instances: dict[str, FmuInstance] = {}
@@ -66,6 +67,14 @@ class Execution:
             targets[ti].append((tv, si, sv))
             if sv not in needed[si]:
                 needed[si].append(sv)
+        for ref in observed:  # read with the coupled outputs, in the same call
+            inst, var = ref.split(".", 1)
+            if inst not in self.instances:
+                self.close()
+                raise ScenarioError(f"recorded variable '{ref}': no instance '{inst}'")
+            self.instances[inst].var(var)
+            if var not in needed[inst]:
+                needed[inst].append(var)
         self.names = [i.name for i in scenario.instances]
         self.nodes = [_Node(self.instances[n], [t[0] for t in targets[n]], needed[n]) for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
@@ -87,17 +96,16 @@ class Execution:
             inst = self.instances[spec.name]
             inst.enter_initialization(0.0)
             params = dict(spec.parameters)
-            if self.algorithm_name == "iterative":
-                if "interpolate_inputs" in inst.variables:
-                    params.setdefault("interpolate_inputs", True)
+            if self.algorithm_name == "iterative" and "input_interpolation" in inst.variables:
+                params.setdefault("input_interpolation", 2)  # third order for strong coupling
             try:
                 inst.set_parameters(params)
             except ValueError as exc:
                 raise ScenarioError(str(exc)) from None
         if self.algorithm_name == "iterative":
             for node, spec in zip(self.nodes, self.scenario.instances):
-                ramps = ("interpolate_inputs" in node.inst.variables
-                         and spec.parameters.get("interpolate_inputs", True))
+                ramps = ("input_interpolation" in node.inst.variables
+                         and spec.parameters.get("input_interpolation", 2) != 0)
                 node.hold_midpoint = bool(node.in_names) and not ramps
         for node in self.nodes:
             if node.in_names:
@@ -162,8 +170,10 @@ class Iterative:
     Each iteration is a Gauss-Seidel sweep in the scenario's order; the inputs of an instance
     whose source steps after it (the torn inputs) are estimates of their end-of-step values:
     linearly extrapolated at the first iteration, then updated with Aitken's dynamic
-    relaxation (starting from ``relaxation``, then from the factor the previous step ended with). FMUs with an ``interpolate_inputs`` parameter
-    ramp to the end values over the step; others get the mean of the start and end values.
+    relaxation (starting from ``relaxation``, then from the factor the previous step ended
+    with). FMUs with an ``input_interpolation`` parameter follow the parabola through the end
+    value and the two before it (2, unless the scenario sets it); others get the mean of the
+    start and end values.
     Converged when every torn input changes by less than ``tolerance`` times its change over
     the step, or after ``max_iterations`` (counted in the summary).
     """
@@ -282,24 +292,20 @@ class RunOutcome:
 
 
 class Recorder:
-    """Records chosen variables (as 'instance.variable') every ``every`` steps, in memory."""
+    """Records chosen variables (as 'instance.variable') every ``every`` steps, in memory.
+
+    The variables must have been given to the :class:`Execution` as ``observed``: they are
+    read with the coupled outputs after every step, so recording costs no FMI call."""
 
     def __init__(self, exe: Execution, variables: list[str], n_steps: int, every: int = 1):
         self.variables = list(dict.fromkeys(variables))
         self.every = every
-        by_inst: dict[str, list[str]] = {}
+        index = {n: i for i, n in enumerate(exe.names)}
+        self._refs = []
         for ref in self.variables:
             inst, var = ref.split(".", 1)
-            if inst not in exe.instances:
-                raise ScenarioError(f"recorded variable '{ref}': no instance '{inst}'")
-            exe.instances[inst].var(var)
-            by_inst.setdefault(inst, []).append(var)
-        self._getters = []
-        self._cols = []
-        for inst, vars_ in by_inst.items():
-            get, _ = exe.instances[inst].real_accessor(vars_)
-            self._getters.append(get)
-            self._cols.append([self.variables.index(f"{inst}.{v}") for v in vars_])
+            node = exe.nodes[index[inst]]
+            self._refs.append((node, node.out_names.index(var)))
         n_rec = n_steps // every + 1
         self.t = np.full(n_rec, np.nan)
         self.data = np.full((n_rec, len(self.variables)), np.nan)
@@ -308,9 +314,7 @@ class Recorder:
     def observe(self, exe: Execution, step_index: int) -> None:
         if step_index % self.every:
             return
-        row = self.data[self.n]
-        for get, cols in zip(self._getters, self._cols):
-            row[cols] = get()
+        self.data[self.n] = [node.out[k] for node, k in self._refs]
         self.t[self.n] = exe.time
         self.n += 1
 

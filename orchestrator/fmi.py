@@ -14,7 +14,7 @@ from pathlib import Path
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+                       fmi2CallbackLoggerTYPE, fmi2FMUstate, fmi2Real, fmi2ValueReference)
 
 __all__ = ["FmuError", "Variable", "FmuInstance", "model_info"]
 
@@ -104,6 +104,10 @@ class FmuInstance:
             raise FmuError(name, "instantiate", self.errors() or [f"the FMU '{self.path.name}' could "
                                                                  "not be instantiated"]) from None
         self._do_step = self._raw("fmi2DoStep")
+        if self.can_get_set_state:
+            self._get_state = self._raw("fmi2GetFMUstate")
+            self._set_state = self._raw("fmi2SetFMUstate")
+            self._free_state = self._raw("fmi2FreeFMUstate")
         self.time: float | None = None
         self.failed = False
 
@@ -203,13 +207,21 @@ class FmuInstance:
             raise FmuError(self.name, "doStep", self.errors() or ["fmi2DoStep failed"], t + h)
 
     def get_state(self):
-        return self._call("getFMUstate", self.fmu.getFMUstate)
+        state = fmi2FMUstate()
+        if self._get_state(self.fmu.component, ctypes.byref(state)) > 1:
+            self.failed = True
+            raise FmuError(self.name, "getFMUstate", self.errors() or ["fmi2GetFMUstate failed"], self.time)
+        return state
 
     def set_state(self, state) -> None:
-        self._call("setFMUstate", self.fmu.setFMUstate, state)
+        if self._set_state(self.fmu.component, state) > 1:
+            self.failed = True
+            raise FmuError(self.name, "setFMUstate", self.errors() or ["fmi2SetFMUstate failed"], self.time)
 
     def free_state(self, state) -> None:
-        self._call("freeFMUstate", self.fmu.freeFMUstate, state)
+        if self._free_state(self.fmu.component, ctypes.byref(state)) > 1:
+            self.failed = True
+            raise FmuError(self.name, "freeFMUstate", self.errors() or ["fmi2FreeFMUstate failed"], self.time)
 
     def close(self) -> None:
         """Terminate and free the instance, unless one of its calls failed: pythonfmu (0.7)

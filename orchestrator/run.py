@@ -66,14 +66,13 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         raise ScenarioError(f"[run] stop_time ({sc.run.stop_time:g} s) must be a whole number of "
                             f"steps ({sc.run.step:g} s)")
     n_steps = stop_ticks // step_ticks
-    exe = Execution(sc, paths)
+    recorded = []
+    for role in sc.pantographs:
+        recorded += [r for r in (role.force, role.position, role.height) if r]
+    recorded += [c.source for c in sc.connections]
+    exe = Execution(sc, paths, algorithm, observed=recorded)
     try:
         exe.initialize()
-        recorded = []
-        for role in sc.pantographs:
-            recorded += [r for r in (role.force, role.position, role.height) if r]
-        for c in sc.connections:
-            recorded += [c.source]
         rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
         algo = make_algorithm(sc, exe.names, algorithm)
         setup_time = time.perf_counter() - t_setup

@@ -63,81 +63,108 @@ class PantographDynamics(TimeStepper):
         self._cache: dict = {}
         self.z_wire0 = float(z_wire0)
         self.z_head0 = self.z_wire0 + params.F_static / kh
-        # augmented state [x, dz0, dz1, 1]: a step is one product with [Phi, G0, G1, Gc]
-        self._X = np.zeros(2 * n + 3)
+        # augmented state [x, dz_(n-1), dz_n, dz_(n+1), 1]: a step is one matrix product
+        self._X = np.zeros(2 * n + 4)
         self._X[-1] = 1.0
         self._contact = params.F_static > 0
         self._inputs = np.array([self.z_wire0])
         self._prev_inputs = self._inputs.copy()
+        self._prev2_inputs = self._inputs.copy()
 
     # -- discretisation ----------------------------------------------------------------------
-    def _disc(self, contact: bool, h: float):
-        """(Phi, G0, G1, Gc): X(h) = Phi X0 + G0 u0 + G1 u1 + Gc, u ramping linearly u0 -> u1."""
-        key = (contact, h)
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
+    def _expm_blocks(self, contact: bool, h: float):
+        """Phi and the responses R0, R1, R2 to inputs 1, tau, tau^2 (tau = s/h) and Gc to the
+        constant load, by one matrix exponential (Van Loan's chain of integrators)."""
         A, B = self._A[contact], self._B[contact]
         m = A.shape[0]
-        # Van Loan: expm of [[A h, B_u h, B_c h, 0], [0, 0, 0, I], ...] for a ramp input
-        big = np.zeros((m + 3, m + 3))
+        big = np.zeros((m + 4, m + 4))
         big[:m, :m] = A * h
-        big[:m, m] = B[:, 0] * h       # u
-        big[:m, m + 1] = B[:, 1] * h   # constant 1
-        big[m, m + 2] = 1.0            # u = u0 + (u1 - u0) s/h : the ramp state
+        big[:m, m] = B[:, 0] * h       # w1 drives the input: w1 = 1, tau or tau^2 / 2
+        big[m, m + 1] = 1.0            # w1' = w2
+        big[m + 1, m + 2] = 1.0        # w2' = w3
+        big[:m, m + 3] = B[:, 1] * h   # the constant load
         E = expm(big)
-        Phi = E[:m, :m]
-        Gu = E[:m, m]        # response to a held unit u
-        Gr = E[:m, m + 2]    # response to the unit ramp (u1 - u0)
-        Gc = E[:m, m + 1]
-        out = np.column_stack([Phi, Gu - Gr, Gr, Gc])  # u0 (Gu - Gr) + u1 Gr
-        if len(self._cache) < 64:
-            self._cache[key] = out
-        return out
+        return E[:m, :m], E[:m, m], E[:m, m + 1], 2.0 * E[:m, m + 2], E[:m, m + 3]
+
+    def _disc(self, contact: bool, h: float):
+        """[Phi, G0, G1, Gc] for an input ramping linearly u0 -> u1 over a (sub)step h."""
+        key = ("piece", contact, h)
+        hit = self._cache.get(key)
+        if hit is None:
+            Phi, R0, R1, _, Gc = self._expm_blocks(contact, h)
+            hit = np.column_stack([Phi, R0 - R1, R1, Gc])
+            if len(self._cache) < 64:
+                self._cache[key] = hit
+        return hit
+
+    def _full(self, contact: bool, h: float):
+        """[Phi, W_(n-1), W_n, W_(n+1), Gc] for a whole step with this stepper's input hold."""
+        key = ("step", self.hold, contact, h)
+        hit = self._cache.get(key)
+        if hit is None:
+            Phi, R0, R1, R2, Gc = self._expm_blocks(contact, h)
+            zero = np.zeros_like(R0)
+            if self.hold == "zoh":  # the sample set at the start is held
+                w = (zero, zero, R0)
+            elif self.hold == "foh":  # u_n + (u_(n+1) - u_n) tau
+                w = (zero, R0 - R1, R1)
+            else:  # the parabola through tau = -1, 0, 1
+                w = (0.5 * (R2 - R1), R0 - R2, 0.5 * (R1 + R2))
+            hit = np.column_stack([Phi, *w, Gc])
+            if len(self._cache) < 64:
+                self._cache[key] = hit
+        return hit
 
     @property
     def x(self) -> np.ndarray:
         """Displacements and velocities of the masses from the static state [m, m/s]."""
-        return self._X[:-3]
+        return self._X[:-4]
 
-    def _advance(self, x, contact, h, dz0, dz1):
-        X = self._X.copy()
-        X[:-3], X[-3], X[-2] = x, dz0, dz1
-        return self._disc(contact, h) @ X
+    def _advance(self, x, contact, h, u0, u1):
+        return self._disc(contact, h) @ np.concatenate([x, (u0, u1, 1.0)])
 
     def _gap(self, x, dz) -> float:
         return self.params.F_static + self.params.k_h * (x[0] - dz)
 
+    def _input_curve(self, dzm, dz0, dz1):
+        """The wire-height input over the step as a function of tau in [0, 1]."""
+        if self.hold == "zoh":
+            return lambda tau: dz1
+        if self.hold == "foh":
+            return lambda tau: dz0 + (dz1 - dz0) * tau
+        c1, c2 = 0.5 * (dz1 - dzm), 0.5 * (dz1 - 2.0 * dz0 + dzm)
+        return lambda tau: dz0 + (c1 + c2 * tau) * tau
+
     # -- the contract ---------------------------------------------------------------------------
     def _step_impl(self, h: float) -> None:
-        z1 = float(self._inputs[0])
-        z0 = float(self._prev_inputs[0]) if self.hold == "foh" else z1
-        dz0, dz1 = z0 - self.z_wire0, z1 - self.z_wire0
+        w0 = self.z_wire0
+        dz1 = float(self._inputs[0]) - w0
+        dz0 = float(self._prev_inputs[0]) - w0
+        dzm = float(self._prev2_inputs[0]) - w0
         X = self._X
-        contact = self._gap(X, dz0) > 0.0
+        u = self._input_curve(dzm, dz0, dz1)
+        contact = self._gap(X, u(0.0)) > 0.0
         # fast path: no contact switch within the step (the usual case)
-        hit = self._cache.get((contact, h))
-        if hit is not None:
-            X[-3], X[-2] = dz0, dz1
-            xe = hit @ X
-            if (self._gap(xe, dz1) > 0.0) == contact:
-                X[:-3] = xe
-                self._contact = contact
-                return
-        x, t_done = X[:-3].copy(), 0.0
+        X[-4], X[-3], X[-2] = dzm, dz0, dz1
+        xe = self._full(contact, h) @ X
+        if (self._gap(xe, dz1) > 0.0) == contact:
+            X[:-4] = xe
+            self._contact = contact
+            return
+        # a switch inside the step: exact pieces for a ramp between points of the input curve
+        x, t_done = X[:-4].copy(), 0.0
         for _ in range(8):  # at most a few switches per step
             rem = h - t_done
-            u0 = dz0 + (dz1 - dz0) * t_done / h
-            xe = self._advance(x, contact, rem, u0, dz1)
+            ua = u(t_done / h)
+            xe = self._advance(x, contact, rem, ua, dz1)
             if (self._gap(xe, dz1) > 0.0) == contact:
                 x, t_done = xe, h
                 break
-            # bisection for the switch time in (0, rem)
-            lo, hi = 0.0, rem
+            lo, hi = 0.0, rem  # bisection for the switch time in (0, rem)
             while hi - lo > _SWITCH_TOL * h:
                 mid = 0.5 * (lo + hi)
-                um = u0 + (dz1 - dz0) * mid / h
-                xm = self._advance(x, contact, mid, u0, um)
+                um = u((t_done + mid) / h)
+                xm = self._advance(x, contact, mid, ua, um)
                 if (self._gap(xm, um) > 0.0) == contact:
                     lo = mid
                 else:
@@ -145,13 +172,12 @@ class PantographDynamics(TimeStepper):
             if hi >= rem:  # numerically at the end
                 x, t_done = xe, h
                 break
-            um = u0 + (dz1 - dz0) * hi / h
-            x = self._advance(x, contact, hi, u0, um)
+            x = self._advance(x, contact, hi, ua, u((t_done + hi) / h))
             t_done += hi
             contact = not contact
         else:
             raise StepError(f"contact chatters: more than 8 switches in one step at t = {self.time:.6g} s")
-        X[:-3] = x
+        X[:-4] = x
         self._contact = self._gap(x, dz1) > 0.0
 
     def outputs(self) -> np.ndarray:

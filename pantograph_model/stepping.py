@@ -19,8 +19,10 @@ __all__ = ["TimeStepper", "StepError", "HOLD_MODES"]
 
 #: How an input sample is held over a step: ``"zoh"`` the value set at the start of the step
 #: is held (FMI's default semantics); ``"foh"`` the value is the one at the end of the step
-#: and the input ramps linearly from the previous one (for iterative coupling).
-HOLD_MODES = ("zoh", "foh")
+#: and the input ramps linearly from the previous one; ``"quadratic"`` the value is the one at
+#: the end of the step and the input follows the parabola through it and the two previous
+#: samples (third-order accurate; for iterative coupling).
+HOLD_MODES = ("zoh", "foh", "quadratic")
 
 
 class StepError(RuntimeError):
@@ -47,6 +49,7 @@ class TimeStepper(ABC):
         self.n_steps = 0
         self._inputs = np.zeros(len(self.input_names))
         self._prev_inputs = self._inputs.copy()
+        self._prev2_inputs = self._inputs.copy()
 
     # -- inputs and outputs -------------------------------------------------------------
     def set_inputs(self, values) -> None:
@@ -79,6 +82,7 @@ class TimeStepper(ABC):
         if not (math.isfinite(h) and h > 0.0):
             raise StepError(f"step size must be > 0 s (got {h:g})")
         self._step_impl(h)
+        self._prev2_inputs = self._prev_inputs
         self._prev_inputs = self._inputs
         self.n_steps += 1
         self.time += h
@@ -89,12 +93,13 @@ class TimeStepper(ABC):
 
     @abstractmethod
     def _step_impl(self, h: float) -> None:
-        """Advance the internal state by h with ``self._prev_inputs`` -> ``self._inputs``."""
+        """Advance the internal state by h; inputs ``self._inputs`` (newest), ``self._prev_inputs``
+        and ``self._prev2_inputs`` (the two before)."""
 
     # -- state -----------------------------------------------------------------------------
     def get_state(self) -> dict:
         """A copy of the whole internal state (arrays copied, containers deep-copied)."""
-        names = ("time", "n_steps", "_inputs", "_prev_inputs") + tuple(self._state_attrs)
+        names = ("time", "n_steps", "_inputs", "_prev_inputs", "_prev2_inputs") + tuple(self._state_attrs)
         return {n: _copy(getattr(self, n)) for n in names}
 
     def set_state(self, state: dict) -> None:

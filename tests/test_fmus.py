@@ -134,7 +134,7 @@ def test_bad_parameter_refused_with_logged_reason(fmu_dir, name, param, value, m
 def _measure(fmu_dir, vk, L, drive_point, h=1e-3, T=50.0):
     """Drive F_contact_<drive_point> with a multisine (ramped inputs), read w_1, w_2."""
     inst = _start(fmu_dir, "CatenaryASM2", {"n_pantographs": 2, "L": L, "speed": vk / 3.6,
-                                             "F_mean": 100.0, "interpolate_inputs": True})
+                                             "F_mean": 100.0, "input_interpolation": 1})
     get, _ = inst.real_accessor(["w_1", "w_2"])
     _, set_ = inst.real_accessor(["F_contact_1", "F_contact_2"])
     freqs = np.array([0.5, 1.5, 3.0, 7.0, 10.0, 14.0, 20.0])

@@ -44,7 +44,7 @@ def test_fits_match_closed_form_all_speeds(vk, which, L):
     assert mag < 1e-3 and ph < 1e-3 and absolute < 1e-3
 
 
-@pytest.mark.parametrize("hold", ["foh", "zoh"])
+@pytest.mark.parametrize("hold", ["quadratic", "foh", "zoh"])
 def test_time_domain_response_is_the_receptance(hold):
     """Drive the stepped model with a multisine force at point 1 and read both points."""
     v, L, h = 300 / 3.6, 25.0, 1e-3
@@ -55,7 +55,7 @@ def test_time_domain_response_is_the_receptance(hold):
     t = np.arange(1, n + 1) * h
     w = np.empty((n, 2))
     for k in range(n):
-        ts = t[k] if hold == "foh" else t[k] - h  # foh: the value at the end of the step
+        ts = t[k] - h if hold == "zoh" else t[k]  # foh, quadratic: the value at the end of the step
         F = 100.0 + 10.0 * np.sum(np.cos(2 * np.pi * freqs * ts + phases))
         R.set_inputs([F, 100.0])
         w[k] = R.step(h)
