@@ -273,6 +273,7 @@ class ASM2Realization(TimeStepper):
     """
 
     _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h")
+    _mutable_state = ("_buf",)
 
     def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
                  separation: float = 0.0, h: float | None = None, mean_forces=(0.0, 0.0),
@@ -341,11 +342,22 @@ class ASM2Realization(TimeStepper):
         self._und, self._dl = np.flatnonzero(und), np.flatnonzero(~und)
         self._Eu, self._Gu0, self._Gu1, self._Gu2 = E[und], G[und, 0], G[und, 1], G[und, 2]
         self._inp_u = self._inp[und]
-        self._Ed, self._Gd = E[~und], G[~und]
         self._nbuf = int(m.max()) + 5
-        self._lag = m[~und, None] + np.arange(4)
-        self._base = (self._inp[~und] * self._nbuf)[:, None]
         self._write = np.arange(self.n) * self._nbuf
+        # delayed states in blocks of one input channel and one delay: (slice, E, G, base, lags)
+        dl = np.flatnonzero(~und)
+        self._blocks = []
+        start = 0
+        while start < dl.size:
+            i0 = dl[start]
+            key = (self._inp[i0], m[i0], theta[i0])
+            stop = start
+            while stop < dl.size and (self._inp[dl[stop]], m[dl[stop]], theta[dl[stop]]) == key:
+                stop += 1
+            sel = dl[start:stop]
+            self._blocks.append((slice(start, stop), E[sel], G[sel], int(self._inp[i0]) * self._nbuf,
+                                 int(m[i0]) + np.arange(4)))
+            start = stop
         self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1).ravel()  # history: the steady force
         n_out = self.n
         self._Wu = (self._out[und][None, :] == np.arange(n_out)[:, None]).astype(float)
@@ -373,10 +385,14 @@ class ASM2Realization(TimeStepper):
                 xu += self._Gu2 * self._prev2_inputs[self._inp_u]
         self._xu = xu
         if self._dl.size:
-            self._pos = (self._pos + 1) % self._nbuf
-            self._buf[self._write + self._pos] = u_new  # newest sample: lag 0
-            u = self._buf[(self._pos - self._lag) % self._nbuf + self._base]
-            self._xd = self._Ed * self._xd + (self._Gd * u).sum(axis=1)
+            pos = self._pos = (self._pos + 1) % self._nbuf
+            buf = self._buf
+            buf[self._write + pos] = u_new  # newest sample: lag 0
+            xd = self._xd.copy()
+            for sl, E, G, base, lags in self._blocks:
+                u = buf[base + (pos - lags) % self._nbuf]
+                xd[sl] = E * xd[sl] + G @ u
+            self._xd = xd
 
     def outputs(self) -> np.ndarray:
         if self.h is None:  # not stepped yet: the steady state

@@ -80,8 +80,28 @@ class CatenaryASM2(Fmi2Slave):
         register_table(self, self.TABLE)
         self.model = None
         self._extra_state = {}
+        self._in_init = False
+        self._built_for = None
+
+    def _signature(self):
+        return tuple(getattr(self, row[0]) for row in _TABLE if row[1] == "parameter")
+
+    def get_real(self, vrs):
+        # Outputs are valid in initialisation mode too (some masters, libcosim among them,
+        # read them there to initialise the FMUs connected to them): build on first demand.
+        if self.model is None and self._in_init:
+            self._build()
+        return super().get_real(vrs)
+
+    def enter_initialization_mode(self):
+        self._in_init = True
 
     def exit_initialization_mode(self):
+        if self.model is None or self._built_for != self._signature():
+            self._build()
+        self._in_init = False
+
+    def _build(self):
         import catenary_model as cm
         from catenary_model.realization import ASM2Realization
         try:
@@ -121,6 +141,7 @@ class CatenaryASM2(Fmi2Slave):
                      f"{fit.max_error:.2e} (|H| {fit.max_mag_error:.2e}, phase {fit.max_phase_error:.2e} rad) "
                      f"over 0.5-20 Hz", Fmi2Status.ok)
         self._extra_state = {"t": 0.0}
+        self._built_for = self._signature()
         self._publish()
 
     def _z0_at(self, x: float) -> float:

@@ -72,7 +72,9 @@ def _state_names(table) -> list[str]:
 
 def snapshot(slave, table, model) -> dict:
     """The inputs, outputs and the model's whole internal state (values are immutable scalars)."""
-    names = slave.__dict__.setdefault("_pcosim_state_names", _state_names(table))
+    names = slave.__dict__.get("_pcosim_state_names")
+    if names is None:
+        names = slave._pcosim_state_names = _state_names(table)
     return {"values": {k: getattr(slave, k) for k in names},
             "model": None if model is None else model.get_state(),
             "extra": dict(getattr(slave, "_extra_state", {}))}  # flat dict of scalars

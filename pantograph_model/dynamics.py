@@ -36,6 +36,7 @@ class PantographDynamics(TimeStepper):
     input_names = ("z_wire",)
     output_names = ("F_contact", "z_head")
     _state_attrs = ("_X", "_contact")
+    _mutable_state = ("_X",)
 
     def __init__(self, params: PantographParameters, z_wire0: float = 0.0, hold: str = "zoh") -> None:
         super().__init__(hold=hold)
@@ -61,6 +62,7 @@ class PantographDynamics(TimeStepper):
             B[n:, 1] = 0.0 if contact else Minv @ (params.F_static * e0)
             self._A[contact], self._B[contact] = A, B
         self._cache: dict = {}
+        self._step_cache: dict = {}
         self.z_wire0 = float(z_wire0)
         self.z_head0 = self.z_wire0 + params.F_static / kh
         # augmented state [x, dz_(n-1), dz_n, dz_(n+1), 1]: a step is one matrix product
@@ -99,8 +101,7 @@ class PantographDynamics(TimeStepper):
 
     def _full(self, contact: bool, h: float):
         """[Phi, W_(n-1), W_n, W_(n+1), Gc] for a whole step with this stepper's input hold."""
-        key = ("step", self.hold, contact, h)
-        hit = self._cache.get(key)
+        hit = self._step_cache.get((contact, h))
         if hit is None:
             Phi, R0, R1, R2, Gc = self._expm_blocks(contact, h)
             zero = np.zeros_like(R0)
@@ -111,8 +112,8 @@ class PantographDynamics(TimeStepper):
             else:  # the parabola through tau = -1, 0, 1
                 w = (0.5 * (R2 - R1), R0 - R2, 0.5 * (R1 + R2))
             hit = np.column_stack([Phi, *w, Gc])
-            if len(self._cache) < 64:
-                self._cache[key] = hit
+            if len(self._step_cache) < 64:
+                self._step_cache[(contact, h)] = hit
         return hit
 
     @property
@@ -142,8 +143,7 @@ class PantographDynamics(TimeStepper):
         dz0 = float(self._prev_inputs[0]) - w0
         dzm = float(self._prev2_inputs[0]) - w0
         X = self._X
-        u = self._input_curve(dzm, dz0, dz1)
-        contact = self._gap(X, u(0.0)) > 0.0
+        contact = self._gap(X, dz1 if self.hold == "zoh" else dz0) > 0.0
         # fast path: no contact switch within the step (the usual case)
         X[-4], X[-3], X[-2] = dzm, dz0, dz1
         xe = self._full(contact, h) @ X
@@ -151,6 +151,7 @@ class PantographDynamics(TimeStepper):
             X[:-4] = xe
             self._contact = contact
             return
+        u = self._input_curve(dzm, dz0, dz1)
         # a switch inside the step: exact pieces for a ramp between points of the input curve
         x, t_done = X[:-4].copy(), 0.0
         for _ in range(8):  # at most a few switches per step

@@ -40,6 +40,9 @@ class TimeStepper(ABC):
     input_names: tuple[str, ...] = ()
     output_names: tuple[str, ...] = ()
     _state_attrs: tuple[str, ...] = ()
+    #: state attributes changed in place (copied when saved); all others are only ever
+    #: replaced by new objects, so saving a reference is exact and cheap
+    _mutable_state: tuple[str, ...] = ()
 
     def __init__(self, hold: str = "zoh") -> None:
         if hold not in HOLD_MODES:
@@ -97,15 +100,21 @@ class TimeStepper(ABC):
         and ``self._prev2_inputs`` (the two before)."""
 
     # -- state -----------------------------------------------------------------------------
+    _BASE_STATE = ("time", "n_steps", "_inputs", "_prev_inputs", "_prev2_inputs")
+
     def get_state(self) -> dict:
-        """A copy of the whole internal state (arrays copied, containers deep-copied)."""
-        names = ("time", "n_steps", "_inputs", "_prev_inputs", "_prev2_inputs") + tuple(self._state_attrs)
-        return {n: _copy(getattr(self, n)) for n in names}
+        """The whole internal state (what is changed in place is copied)."""
+        state = {n: getattr(self, n) for n in self._BASE_STATE + self._state_attrs}
+        for n in self._mutable_state:
+            state[n] = _copy(state[n])
+        return state
 
     def set_state(self, state: dict) -> None:
         """Restore a state returned by :meth:`get_state` (exactly; the state stays reusable)."""
         for n, v in state.items():
-            setattr(self, n, _copy(v))
+            setattr(self, n, v)
+        for n in self._mutable_state:
+            setattr(self, n, _copy(state[n]))
 
 
 def _copy(value):

@@ -19,11 +19,14 @@ def scenario_profile(sc):
 
 
 def harmonics_of_record(x, F, span, n):
-    """Least-squares amplitudes of exp(i 2 pi n x / span) in F(x) (x: contact position)."""
+    """Amplitudes of exp(i 2 pi n x / span) in F(x) (x: contact position), by least squares
+    weighted with a Hann window: what is not a harmonic of the span (the decaying ring of the
+    start-up near the moving-frame resonance) then leaks into them by orders of magnitude less."""
     cols = [np.ones_like(x)]
     for k in n:
         cols += [np.cos(2 * np.pi * k * x / span), np.sin(2 * np.pi * k * x / span)]
-    coef = np.linalg.lstsq(np.column_stack(cols), F, rcond=None)[0]
+    w = np.sqrt(np.hanning(x.size) + 1e-12)
+    coef = np.linalg.lstsq(np.column_stack(cols) * w[:, None], F * w, rcond=None)[0]
     return coef[1::2] - 1j * coef[2::2], coef[0]
 
 

@@ -10,37 +10,22 @@ How the two masters line up (read from libcosim 0.11's ``fixed_step_algorithm``,
 
 * Initialisation. libcosim sets the initial values, enters initialisation mode in every FMU,
   exchanges the connected values N times *in initialisation mode* (N = number of FMUs) and
-  then exits initialisation in all FMUs together. Our CatenaryASM2 computes its outputs only
-  when it leaves initialisation (its outputs read 0.0 before), so with the plain connection
-  the pantograph leaves initialisation with ``z_wire = 0.0`` and starts in static contact
-  with a wire at 0 m; the next input (5.379 m) then throws it out of contact for good
-  (``test_libcosim_initialisation_hands_over_pre_exit_outputs``). Our master instead exits
-  the catenary first and hands its outputs to the pantograph before the pantograph exits.
-* Alignment used here: the ``catenary.z_wire_1 -> pantograph.z_wire`` connection is left
-  out at initialisation and the pantograph gets the catenary's initial wire height z(0) as
-  the *initial value* of its input (libcosim's ``set_real_initial_value``; the value is the
-  catenary's output after initialisation, and the test checks it is bit-identical to the
-  catenary's own step-0 output in libcosim). libcosim runs its initialisation inside the
-  first ``step()``, and a connection added after a step transfers only at the end of the
-  next one, so after step 1 the connection is added and, for step 2 only, the pantograph's
-  input is overridden with z(t1) as libcosim observed it (override manipulator, applied at
-  the start of step 2, reset before step 3). From step 3 on libcosim transfers everything.
+  then exits initialisation in all FMUs together. CatenaryASM2 therefore computes its
+  outputs when they are first read in initialisation mode, so the pantograph leaves
+  initialisation in static contact with the real wire height (our master instead exits the
+  catenary first and hands its outputs on; both give the same start).
 * Sampling. libcosim reads every exposed output right after each step, before the
   transfer sets the new inputs, and its observers sample those values; our recorder also
   reads the outputs after the step and before the next inputs are set. So sample k is the
-  state at t_k in both, including the pantograph's direct feedthrough
-  F_contact(state(t_k), z_wire(t_{k-1})). Step 0 is the state after initialisation.
+  state at t_k in both. Step 0 is the state after initialisation.
 
-Tolerance. Initialisation and step 1 are bit-identical. They are not bit-identical later
-because libcosim passes fmi2DoStep the step size as a difference of doubles,
-``double(t_{k+1}) - double(t_k)`` (t counted in integer ns), which differs from 0.001 by up to
-1.1e-16 s (11 distinct values over 3 s); we pass ``step_ticks / 1e9`` = 0.001 every step. The
-catenary's contact position x = v (t_k + h) is then off by an ulp now and then (|dx| <= 6e-14
-m) and the pantograph discretises with a step a few ulps off. Measured over 3 s: max
-|dF| = 8.7e-11 N on ~200 N (4e-13 relative), max |dz_wire| = 1.8e-15 m. The test asks for
-1e-9 relative to the largest value: ~2000 times the measured round-off, and still about 7
-orders of magnitude below any real difference in the scheme (without the step-2 alignment,
-for instance, the force differs by 6.8 N).
+Tolerance. The runs are not bit-identical because libcosim passes fmi2DoStep the step size
+as a difference of doubles, ``double(t_{k+1}) - double(t_k)`` (t counted in integer ns),
+which differs from 0.001 by up to 1.1e-16 s; we pass ``step_ticks / 1e9`` = 0.001 every
+step. Measured over 3 s: max |dF| ~ 1e-10 N on ~200 N. The test asks for 1e-9 relative to
+the largest value: about 2000 times the round-off, and many orders of magnitude below any
+real difference in the scheme (a one-step misalignment of the wire height changes the force
+by several newtons).
 """
 from __future__ import annotations
 
@@ -155,9 +140,8 @@ def scenario():
     return load_scenario(SCENARIO)
 
 
-def test_libcosim_initialisation_hands_over_pre_exit_outputs(scenario, fmu_dir):
-    """Why the alignment is needed: with the plain connection libcosim initialises the pantograph
-    against the catenary's output *before* it left initialisation (its start value 0.0)."""
+def test_libcosim_initialises_the_pantograph_on_the_real_wire(scenario, fmu_dir):
+    """libcosim hands outputs over in initialisation mode: the catenary's are valid there."""
     lc = _LibcosimRun(scenario, fmu_dir, 2, connect_z_wire=True)
     try:
         lc.observe("pantograph.z_head", "pantograph.F_contact", "catenary.z_wire_1")
@@ -169,10 +153,9 @@ def test_libcosim_initialisation_hands_over_pre_exit_outputs(scenario, fmu_dir):
         lc.close()
     pan = scenario.instance("pantograph").parameters
     k_h = 50_000.0  # Pantograph3Mass default, not set by the scenario
-    # the head starts F_static/k_h above a wire at 0 m, not above the real wire at z(0) ~ 5.38 m
-    assert z_head[0] == pytest.approx(pan["F_static"] / k_h, rel=1e-12)
     assert z_wire[0] > 5.0
-    assert force[0] == pytest.approx(pan["F_static"], rel=1e-12) and force[1] == 0.0  # then out of contact
+    assert z_head[0] == pytest.approx(z_wire[0] + pan["F_static"] / k_h, rel=1e-12)
+    assert force[0] == pytest.approx(pan["F_static"], rel=1e-12) and force[1] > 0.0  # in contact
 
 
 def test_libcosim_matches_jacobi_asm2_single(scenario, fmu_dir):
@@ -180,22 +163,12 @@ def test_libcosim_matches_jacobi_asm2_single(scenario, fmu_dir):
                         algorithm="jacobi", write_plots=False)
     assert ours.outcome.status == "completed", ours.outcome.message
     assert ours.time.size == N_STEPS + 1
-    z0 = float(ours.data["catenary.z_wire_1"][0])
 
     t_wall = time.perf_counter()
-    lc = _LibcosimRun(scenario, fmu_dir, N_STEPS + 1, connect_z_wire=False)
+    lc = _LibcosimRun(scenario, fmu_dir, N_STEPS + 1, connect_z_wire=True)
     try:
-        lc.set_initial("pantograph.z_wire", z0)  # the catenary's initial output, as our master hands it
         lc.observe("pantograph.F_contact", "catenary.z_wire_1", "catenary.x_1")
-        lc.step(1)  # initialisation + step 1 (the pantograph holds z(0) over it)
-        _, _, z = lc.samples("catenary.z_wire_1", 0, 1)
-        assert z[0] == z0  # libcosim's own catenary starts at the same height, to the bit
-        i, vr, _ = lc.ref("pantograph.z_wire")
-        assert lc.manipulator.slave_real_values(i, [vr], [z[1]])  # step 2 starts from z(t1)
-        lc.connect("catenary.z_wire_1", "pantograph.z_wire")  # transfers from the end of step 2
-        lc.step(1)
-        assert lc.manipulator.reset_variables(i, CosimVariableType.REAL, [vr])
-        lc.step(N_STEPS - 2)
+        lc.step(N_STEPS)
         assert lc.exe.status().current_time == N_STEPS * STEP_NS
         got = {name: lc.samples(name, 0, N_STEPS) for name in ("pantograph.F_contact", "catenary.z_wire_1",
                                                                "catenary.x_1")}

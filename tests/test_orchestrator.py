@@ -80,11 +80,11 @@ def _check_against_closed_form(res, tol_amp=0.01, tol_phase=0.01, tol_sigma=0.01
 
 
 def test_single_pantograph_matches_closed_form(tmp_path, fmu_dir):
-    """Shipped scenario, its default settings (iterative, 1 ms): harmonics and sigma within 1 %."""
+    """Shipped scenario, its default settings (iterative, 4 ms): harmonics and sigma within 1 %."""
     res = run_scenario(SINGLE, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
     assert res.outcome.status == "completed"
     rep = _check_against_closed_form(res)
-    assert max(rep["pantograph"][:2]) < 2e-3  # measured ~1e-3 at 1 ms
+    assert max(rep["pantograph"][:2]) < 6e-3  # measured 4.5e-3 at 4 ms
     s = json.loads((tmp_path / "summary.json").read_text())
     st = s["pantographs"]["pantograph"]
     assert set(st) >= {"mean", "std", "max", "min", "stat_max", "stat_min", "contact_loss_pct"}
@@ -93,7 +93,7 @@ def test_single_pantograph_matches_closed_form(tmp_path, fmu_dir):
     for f in ("results.npz", "results.csv", "contact_force.png", "summary.json"):
         assert (tmp_path / f).stat().st_size > 0
     npz = np.load(tmp_path / "results.npz")
-    assert npz["time"].size == 20001 and np.all(np.diff(npz["time"]) > 0)
+    assert npz["time"].size == 5001 and np.all(np.diff(npz["time"]) > 0)
 
 
 @pytest.mark.parametrize("L", [25.0, 200.0])
@@ -107,14 +107,19 @@ def test_two_pantographs_match_closed_form(tmp_path, fmu_dir, L):
 @pytest.mark.parametrize("vk", [200, 250, 300, 350])
 @pytest.mark.parametrize("L", [None, 25.0, 200.0])
 def test_closed_form_all_speeds(fmu_dir, vk, L):
+    """Steady state at 200-350 km/h with the scenarios' default coupling (iterative, 4 ms).
+
+    240 s, evaluated over the last 120 s: at 200 km/h the first span harmonic (0.855 Hz) lies
+    0.015 Hz from the moving-frame resonance (0.87 Hz), whose start-up ring decays over
+    ~75 s and cannot be told apart from it in a shorter record."""
     sc = load_scenario(SINGLE if L is None else DOUBLE)
     over = {"catenary.speed": vk / 3.6, "catenary.F_mean": 0.00097 * vk**2 + 70}
     for role in sc.pantographs:
         over[f"{role.name}.F_static"] = 0.00097 * vk**2 + 70
     if L is not None:
         over["catenary.L"] = L
-    res = run_scenario(sc.with_parameters(over).with_run(stop_time=40.0), build_dir=fmu_dir, progress=False)
-    _check_against_closed_form(res, t_start=20.0)
+    res = run_scenario(sc.with_parameters(over).with_run(stop_time=240.0), build_dir=fmu_dir, progress=False)
+    _check_against_closed_form(res, t_start=120.0)
 
 
 def test_a_different_pantograph_is_a_drop_in(tmp_path, fmu_dir):
@@ -160,9 +165,9 @@ def test_fmu_failing_mid_run_keeps_what_was_recorded(tmp_path, fmu_dir):
     assert code == 1
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["status"] == "failed" and "the head sensor broke" in s["message"]
-    assert s["failure"]["instance"] == "pantograph" and s["failure"]["time_s"] == pytest.approx(0.251)
+    assert s["failure"]["instance"] == "pantograph" and s["failure"]["time_s"] == pytest.approx(0.256)
     t = np.load(tmp_path / "out" / "results.npz")["time"]
-    assert t.size == 251 and t[-1] == pytest.approx(0.25)
+    assert t.size == 64 and t[-1] == pytest.approx(0.252)
 
 
 def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir):
@@ -175,10 +180,27 @@ def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir):
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "interrupted" and 0 < s["steps"] < 300_000
+    assert s["status"] == "interrupted" and 0 < s["steps"] < 75_000
     assert np.load(out / "results.npz")["time"].size == s["steps"] + 1
 
 
 def test_parse_scenario_requires_instances():
     with pytest.raises(ScenarioError, match="declares no"):
         parse_scenario({"run": {}})
+
+
+@pytest.mark.slow
+def test_observed_coupling_orders(fmu_dir):
+    """Jacobi is first order, iterative coupling (parabolic inputs) third order."""
+    sc = load_scenario(SINGLE).with_run(stop_time=12.0)
+    fine = compare(run_scenario(sc.with_run(step=0.00025), build_dir=fmu_dir, progress=False), t_start=6.0)[0]
+    ref = fine["pantograph"][1]
+
+    def err(algo, h):
+        got = compare(run_scenario(sc.with_run(step=h, algorithm=algo), build_dir=fmu_dir, progress=False),
+                      t_start=6.0)[0]["pantograph"][1]
+        big = np.abs(ref) > 0.02 * np.abs(ref).max()
+        return np.max(np.abs(got[big] - ref[big]) / np.abs(ref[big]))
+
+    assert 0.8 < np.log2(err("jacobi", 0.002) / err("jacobi", 0.001)) < 1.4
+    assert 2.5 < np.log2(err("iterative", 0.004) / err("iterative", 0.002)) < 3.5
