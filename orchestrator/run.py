@@ -132,31 +132,38 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
 
 
 def _plots(out: Path, sc: Scenario, t, data) -> list[str]:
+    """contact_force.png: the whole run (low-passed force), then the last 130 m the trailing
+    (or only) pantograph ran, in detail (raw and low-passed force; wire height at the
+    contact), against position."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     ev = sc.evaluation
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), layout="constrained", sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), layout="constrained")
+    last = sc.pantographs[-1].position
+    x_end = float(data[last][-1])
     for role in sc.pantographs:
-        x = data[role.position]
-        F = data[role.force]
-        axes[0].plot(x, F, lw=0.5, alpha=0.5, label=f"{role.name}: raw")
-        axes[0].plot(x, lowpass(t, F, ev.lowpass_hz), lw=1.0, label=f"{role.name}: < {ev.lowpass_hz:g} Hz")
+        x, F = data[role.position], data[role.force]
+        Ff = lowpass(t, F, ev.lowpass_hz)
+        axes[0].plot(x, Ff, lw=0.6, label=role.name)
+        near = (x >= x_end - 130.0) & (x <= x_end)  # the same stretch of line for every pantograph
+        axes[1].plot(x[near], F[near], lw=0.5, alpha=0.5, label=f"{role.name}: raw")
+        axes[1].plot(x[near], Ff[near], lw=1.0, label=f"{role.name}: < {ev.lowpass_hz:g} Hz")
         if role.height:
-            axes[1].plot(x, 1e3 * data[role.height], lw=0.8, label=role.name)
-    for ax in axes:
-        i0 = np.searchsorted(t, ev.start)
-        for role in sc.pantographs[:1]:
-            xw = data[role.position]
-            if 0 <= i0 < xw.size:
-                ax.axvline(xw[i0], color="k", ls=":", lw=0.8)
+            axes[2].plot(x[near], 1e3 * data[role.height][near], lw=0.8, label=role.name)
+    i0 = int(np.searchsorted(t, ev.start))
+    if i0 < t.size:
+        axes[0].axvline(float(data[last][i0]), color="k", ls=":", lw=0.8)
+    axes[0].set_title((sc.title or "co-simulation") + f" - contact force < {ev.lowpass_hz:g} Hz "
+                      "(dotted: start of the evaluation window)", fontsize=9)
     axes[0].set_ylabel("contact force [N]")
-    axes[0].set_title(sc.title or "co-simulation")
-    axes[0].legend(fontsize=7, ncol=2)
-    axes[1].set_ylabel("wire height at the contact [mm]")
-    axes[1].set_xlabel("position x [m]  (dotted: start of the evaluation window)")
-    axes[1].legend(fontsize=7)
+    axes[1].set_ylabel("contact force [N]")
+    axes[1].set_title("the last 130 m of line passed by every pantograph", fontsize=9)
+    axes[2].set_ylabel("wire height at the contact [mm]")
+    axes[2].set_xlabel("position x [m]")
+    for ax in axes:
+        ax.legend(fontsize=7, ncol=2)
     fig.savefig(out / "contact_force.png", dpi=110)
     plt.close(fig)
     return ["contact_force.png"]

@@ -173,14 +173,14 @@ def test_fmu_failing_mid_run_keeps_what_was_recorded(tmp_path, fmu_dir):
 def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "run", str(SINGLE), "--out", str(out),
-                             "--build-dir", str(fmu_dir), "--stop-time", "300", "--no-progress"],
+                             "--build-dir", str(fmu_dir), "--stop-time", "3000", "--no-progress"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(6.0)
+    time.sleep(8.0)  # past start-up: the run itself takes minutes
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "interrupted" and 0 < s["steps"] < 75_000
+    assert s["status"] == "interrupted" and 0 < s["steps"] < 750_000
     assert np.load(out / "results.npz")["time"].size == s["steps"] + 1
 
 
