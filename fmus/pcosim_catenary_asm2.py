@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
-from pcosim_fmu_support import Fmi2Status, hold_mode, pin_globals, register_table, restore, snapshot
+from pcosim_fmu_support import (Fmi2Status, get_reals, hold_mode, pin_globals, register_table, restore,
+                                set_reals, snapshot)
 
 _TABLE = [
     # name, causality, variability, unit, description, start
@@ -91,7 +92,10 @@ class CatenaryASM2(Fmi2Slave):
         # read them there to initialise the FMUs connected to them): build on first demand.
         if self.model is None and self._in_init:
             self._build()
-        return super().get_real(vrs)
+        return get_reals(self, vrs)
+
+    def set_real(self, vrs, values):
+        set_reals(self, vrs, values)
 
     def enter_initialization_mode(self):
         self._in_init = True
@@ -151,9 +155,9 @@ class CatenaryASM2(Fmi2Slave):
         z = self._z0
         return z[i] + (s - i) * (z[i + 1] - z[i])
 
-    def _publish(self):
+    def _publish(self, out=None):
         t = self._extra_state["t"]
-        w = self.model.outputs().tolist()
+        w = (self.model.outputs() if out is None else out).tolist()
         x2 = self.x_start + self.speed * t
         if self.model.n == 2:
             x1, w1, w2 = x2 + self.L, w[0], w[1]
@@ -168,12 +172,12 @@ class CatenaryASM2(Fmi2Slave):
         try:
             self.model.set_inputs((self.F_contact_1, self.F_contact_2) if self.model.n == 2
                                   else (self.F_contact_1,))
-            self.model.step(step_size)
+            out = self.model.step(step_size)
         except Exception as exc:
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
             raise
         self._extra_state["t"] = current_time + step_size
-        self._publish()
+        self._publish(out)
         return True
 
     def _get_fmu_state(self):

@@ -13,7 +13,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, St
 from pythonfmu.enums import Fmi2Status
 
 __all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
-           "pin_globals", "hold_mode"]
+           "pin_globals", "hold_mode", "get_reals", "set_reals"]
 
 _PINS: list = []
 
@@ -49,6 +49,31 @@ def _attr(name: str) -> str:
     return name.replace("[", "_").replace("]", "").replace(".", "_")
 
 
+def fast_real_io(slave) -> None:
+    """Real values by value reference straight from the attributes (pythonfmu's generic
+    get_real/set_real check every variable's type on every call)."""
+    attr = {}
+    for vr, v in slave.vars.items():
+        if isinstance(v, Real):
+            attr[vr] = _attr(v.name)
+    slave._real_attr = attr
+
+
+def get_reals(slave, vrs):
+    try:
+        return [getattr(slave, slave._real_attr[vr]) for vr in vrs]
+    except KeyError:
+        raise TypeError(f"a value reference in {list(vrs)} is not of type Real") from None
+
+
+def set_reals(slave, vrs, values):
+    try:
+        for vr, x in zip(vrs, values):
+            setattr(slave, slave._real_attr[vr], x)
+    except KeyError:
+        raise TypeError(f"a value reference in {list(vrs)} is not of type Real") from None
+
+
 def register_table(slave, table) -> None:
     """Register every row of ``table`` on ``slave`` as an attribute-backed variable."""
     for name, caus, var, unit, desc, start in table:
@@ -63,6 +88,7 @@ def register_table(slave, table) -> None:
                                      description=desc,
                                      getter=(lambda a=attr: getattr(slave, a)),
                                      setter=None if caus == "output" else (lambda x, a=attr: setattr(slave, a, x))))
+    fast_real_io(slave)
 
 
 def _state_names(table) -> list[str]:
@@ -157,19 +183,19 @@ class LumpedPantographSlave(Fmi2Slave):
             raise
         self._publish()
 
-    def _publish(self):
-        F, zh = self.model.outputs()
-        self.F_contact, self.z_head = float(F), float(zh)
+    def _publish(self, out=None):
+        F, zh = (self.model.outputs() if out is None else out).tolist()
+        self.F_contact, self.z_head = F, zh
         self._published_for = self.z_wire
 
     def do_step(self, current_time, step_size):
         try:
             self.model.set_inputs((self.z_wire,))
-            self.model.step(step_size)
+            out = self.model.step(step_size)
         except Exception as exc:  # reported through the FMU logger, then fmi2Error
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
             raise
-        self._publish()
+        self._publish(out)
         return True
 
     def get_real(self, vrs):
@@ -177,7 +203,10 @@ class LumpedPantographSlave(Fmi2Slave):
         if self.model is not None and self.z_wire != self._published_for:
             self.model.set_inputs((self.z_wire,))
             self._publish()
-        return super().get_real(vrs)
+        return get_reals(self, vrs)
+
+    def set_real(self, vrs, values):
+        set_reals(self, vrs, values)
 
     def _get_fmu_state(self):
         return snapshot(self, self.TABLE, self.model)

@@ -199,6 +199,7 @@ class Iterative:
     def _prepare(self, exe):
         torn = self._torn(exe)
         self._torn_slots = torn
+        self._torn_src = [exe.nodes[i].sources[s] for i, s in torn]
         # per node in sweep order: (node, [(slot, torn index or None, source node, source output)])
         plan = []
         for i in self.order:
@@ -239,10 +240,13 @@ class Iterative:
                     node.out = node.get_out()
                 if not torn:
                     break
-                new = [nodes[j].out[k] for j, k in (nodes[i].sources[s] for i, s in torn)]
+                new = [nodes[j].out[k] for j, k in self._torn_src]
                 r = [a - b for a, b in zip(new, U)]
-                res = max(abs(ri) / max(abs(a - b), 1e-14 * abs(a) + 1e-300)
-                          for ri, a, b in zip(r, new, u0))
+                res = 0.0
+                for ri, a, b in zip(r, new, u0):
+                    q = abs(ri) / max(abs(a - b), 1e-14 * abs(a) + 1e-300)
+                    if q > res:
+                        res = q
                 if res <= self.tol or it >= self.max_it:
                     if res > self.tol:
                         self.unconverged_steps += 1
