@@ -71,11 +71,16 @@ def main() -> None:
             sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml")
             if args.quick:
                 sc = sc.with_run(stop_time=10.0)
-            best = None
+            import sys
+            fits = sys.modules.get("catenary_model.realization")
+            if fits is not None:  # the set-up time includes fitting the receptances
+                fits._fit_cached.cache_clear()
+            best, setup = None, None
             for _ in range(2):  # best of two: the first run in a process is often slower
                 t0 = time.perf_counter()
                 res = run_scenario(sc, build_dir=fmu_dir, progress=False)
                 total = time.perf_counter() - t0
+                setup = res.summary["setup_time_s"] if setup is None else setup
                 if best is None or res.summary["wall_time_s"] < best[0].summary["wall_time_s"]:
                     best = (res, total)
             res, total = best
@@ -83,7 +88,8 @@ def main() -> None:
             result[name] = {
                 "algorithm": s["settings"]["algorithm"], "step_s": s["settings"]["step_s"],
                 "simulated_s": s["simulated_time_s"], "wall_s": round(s["wall_time_s"], 3),
-                "setup_s": round(s["setup_time_s"], 3), "total_s": round(total, 3),
+                "setup_s_first_run": round(setup, 3), "setup_s_cached_fits": round(s["setup_time_s"], 3),
+                "total_s": round(total, 3),
                 "us_per_step": round(1e6 * s["wall_time_s"] / max(1, s["steps"]), 1),
                 "iterations_per_step": s["iterations_per_step"]["mean"],
                 "real_time_factor": round(s["real_time_factor"], 2),

@@ -336,28 +336,29 @@ class ASM2Realization(TimeStepper):
         for th in np.unique(theta):
             sel = theta == th
             G[sel] = _input_weights(self._a[sel], self.h, th, self.hold)
-        # states driven without delay use the current (and, ramped, the previous) input sample;
-        # delayed ones read three samples from the input history
+        # States driven without delay: one product with the newest three input samples of all
+        # channels, [u_(n+1), u_n, u_(n-1)]. Delayed states: one product with four samples of
+        # the history per block of one channel and one delay.
         und = (m == 0) & (theta == 0.0)
         self._und, self._dl = np.flatnonzero(und), np.flatnonzero(~und)
-        self._Eu, self._Gu0, self._Gu1, self._Gu2 = E[und], G[und, 0], G[und, 1], G[und, 2]
-        self._inp_u = self._inp[und]
+        n_ch, iu = self.n, np.flatnonzero(und)
+        self._Eu = E[und]
+        Au = np.zeros((iu.size, 3 * n_ch), dtype=complex)
+        for j in range(3):
+            Au[np.arange(iu.size), j * n_ch + self._inp[iu]] = G[iu, j]
+        self._Au = Au
         self._nbuf = int(m.max()) + 5
-        self._write = np.arange(self.n) * self._nbuf
-        # delayed states in blocks of one input channel and one delay: (slice, E, G, base, lags)
-        dl = np.flatnonzero(~und)
-        self._blocks = []
-        start = 0
-        while start < dl.size:
-            i0 = dl[start]
-            key = (self._inp[i0], m[i0], theta[i0])
-            stop = start
-            while stop < dl.size and (self._inp[dl[stop]], m[dl[stop]], theta[dl[stop]]) == key:
-                stop += 1
-            sel = dl[start:stop]
-            self._blocks.append((slice(start, stop), E[sel], G[sel], int(self._inp[i0]) * self._nbuf,
-                                 int(m[i0]) + np.arange(4)))
-            start = stop
+        self._write = np.arange(n_ch) * self._nbuf
+        idl = np.flatnonzero(~und)
+        self._Ed = E[~und]
+        keys = sorted({(int(self._inp[i]), int(m[i])) for i in idl})
+        self._lags = np.array([mm + j for _, mm in keys for j in range(4)], dtype=int)
+        self._bases = np.array([ch * self._nbuf for ch, _ in keys for _ in range(4)], dtype=int)
+        Ad = np.zeros((idl.size, 4 * len(keys)), dtype=complex)
+        for r, i in enumerate(idl):
+            b = keys.index((int(self._inp[i]), int(m[i])))
+            Ad[r, 4 * b:4 * b + 4] = G[i]
+        self._Ad = Ad
         self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1).ravel()  # history: the steady force
         n_out = self.n
         self._Wu = (self._out[und][None, :] == np.arange(n_out)[:, None]).astype(float)
@@ -378,21 +379,14 @@ class ASM2Realization(TimeStepper):
             raise ParameterError(f"the ASM2 realisation was set up for steps of {self.h:g} s "
                                  f"(got {h:g} s); it does not handle variable steps")
         u_new = self._inputs
-        xu = self._Eu * self._xu + self._Gu0 * u_new[self._inp_u]
-        if self.hold != "zoh":
-            xu += self._Gu1 * self._prev_inputs[self._inp_u]
-            if self.hold == "quadratic":
-                xu += self._Gu2 * self._prev2_inputs[self._inp_u]
-        self._xu = xu
+        U = np.concatenate((u_new, self._prev_inputs, self._prev2_inputs))
+        self._xu = self._Eu * self._xu + self._Au @ U
         if self._dl.size:
             pos = self._pos = (self._pos + 1) % self._nbuf
             buf = self._buf
             buf[self._write + pos] = u_new  # newest sample: lag 0
-            xd = self._xd.copy()
-            for sl, E, G, base, lags in self._blocks:
-                u = buf[base + (pos - lags) % self._nbuf]
-                xd[sl] = E * xd[sl] + G @ u
-            self._xd = xd
+            u = buf[self._bases + (pos - self._lags) % self._nbuf]
+            self._xd = self._Ed * self._xd + self._Ad @ u
 
     def outputs(self) -> np.ndarray:
         if self.h is None:  # not stepped yet: the steady state
