@@ -1,0 +1,212 @@
+"""Static initial configuration of a catenary design (issue 4, point 2; paper Sec. 2, ref. [19]).
+
+Small-displacement statics of tensioned Euler-Bernoulli beams (Hermite cubic elements with
+bending and geometric stiffness) under gravity:
+
+1. the contact wire with its height imposed at the supports (steady arms) and at every
+   dropper (the design heights, with the pre-sag): the reactions there are the dropper
+   forces and the steady-arm loads;
+2. the stitch wires (tensioned strings fixed at the support, attached to the messenger at
+   their ends) carrying the droppers within them, and the messenger (fixed at the
+   supports) carrying the other droppers and the stitch wires' end loads;
+3. the dropper lengths = the height of what carries them minus the contact wire's.
+
+Returns the wires' shapes, every dropper's length and static tension, and z0(x) over a span.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .design import G, CatenaryDesign, DesignError
+from .profile import HeightProfile
+
+__all__ = ["beam_stiffness", "beam_load", "TensionedBeam", "InitialConfiguration", "initial_configuration"]
+
+
+def beam_stiffness(l: float, EI: float, T: float) -> np.ndarray:
+    """4x4 stiffness of a tensioned Euler-Bernoulli beam element, dofs (w1, w1', w2, w2'):
+    bending EI/l^3 [...] plus geometric T/(30 l) [...] (the consistent Hermite matrices)."""
+    kb = EI / l**3 * np.array([[12, 6 * l, -12, 6 * l], [6 * l, 4 * l**2, -6 * l, 2 * l**2],
+                               [-12, -6 * l, 12, -6 * l], [6 * l, 2 * l**2, -6 * l, 4 * l**2]])
+    kg = T / (30 * l) * np.array([[36, 3 * l, -36, 3 * l], [3 * l, 4 * l**2, -3 * l, -l**2],
+                                  [-36, -3 * l, 36, -3 * l], [3 * l, -l**2, -3 * l, 4 * l**2]])
+    return kb + kg
+
+
+def beam_load(l: float, q: float) -> np.ndarray:
+    """Consistent nodal load of a uniform load q [N/m] on an element of length l."""
+    return q * l * np.array([0.5, l / 12, 0.5, -l / 12])
+
+
+@dataclass
+class TensionedBeam:
+    """A tensioned beam on given node positions: assembly (COO then CSR) and a solve with
+    prescribed nodal displacements (condensed out)."""
+
+    x: np.ndarray  # node positions [m], increasing
+    EI: float
+    T: float
+    q: float  # uniform load [N/m] (> 0 upward)
+
+    def assemble(self):
+        x = np.asarray(self.x, dtype=float)
+        n = x.size
+        rows, cols, vals = [], [], []
+        f = np.zeros(2 * n)
+        for e, l in enumerate(np.diff(x)):
+            dofs = np.array([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3])
+            k = beam_stiffness(l, self.EI, self.T)
+            rows.append(np.repeat(dofs, 4))
+            cols.append(np.tile(dofs, 4))
+            vals.append(k.ravel())
+            f[dofs] += beam_load(l, self.q)
+        K = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(2 * n, 2 * n)).tocsr()
+        return K, f
+
+    def solve(self, fixed_nodes, fixed_values, point_loads=None):
+        """Displacements w at the nodes and reactions at the fixed nodes [N] (> 0: the support
+        pushes the beam up). ``point_loads``: {node: force [N] (> 0 up)}."""
+        K, f = self.assemble()
+        for node, F in (point_loads or {}).items():
+            f[2 * node] += F
+        n_dof = K.shape[0]
+        fixed = np.asarray(fixed_nodes, dtype=int) * 2
+        u = np.zeros(n_dof)
+        u[fixed] = fixed_values
+        free = np.setdiff1d(np.arange(n_dof), fixed)
+        rhs = f[free] - K[free][:, fixed] @ u[fixed]
+        u[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
+        reactions = K[fixed] @ u - f[fixed]
+        return u[0::2], u[1::2], reactions
+
+
+@dataclass(frozen=True)
+class InitialConfiguration:
+    """Static equilibrium of a design under gravity (heights in m, forces in N)."""
+
+    x: np.ndarray  # node positions along the line
+    z_contact: np.ndarray  # contact-wire height at the nodes
+    slope_contact: np.ndarray  # its slope at the nodes (the Hermite rotation dofs)
+    z_messenger: np.ndarray  # messenger height at the nodes
+    dropper_x: np.ndarray  # positions of all droppers
+    dropper_length: np.ndarray
+    dropper_tension: np.ndarray  # static tension (> 0: in tension)
+    steady_arm_force: np.ndarray  # upward force of each steady arm on the contact wire
+    support_x: np.ndarray
+    span_length: float
+    span_index: int  # the span whose height is given as z0 (the middle one)
+
+    def contact_height(self, xq) -> np.ndarray:
+        """Contact-wire height at positions xq [m]: the elements' own cubic (Hermite) shapes."""
+        xq = np.asarray(xq, dtype=float)
+        e = np.clip(np.searchsorted(self.x, xq, side="right") - 1, 0, self.x.size - 2)
+        l = self.x[e + 1] - self.x[e]
+        s = (xq - self.x[e]) / l
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        return (h00 * self.z_contact[e] + h10 * l * self.slope_contact[e]
+                + h01 * self.z_contact[e + 1] + h11 * l * self.slope_contact[e + 1])
+
+    def z0_profile(self, samples: int = 1040) -> HeightProfile:
+        """z0(x) over the middle span on ``samples`` uniform points from its start (endpoint
+        excluded), positions from the start of the span."""
+        a = self.support_x[self.span_index]
+        xs = self.span_length * np.arange(samples) / samples
+        return HeightProfile(xs, self.contact_height(a + xs), self.span_length)
+
+
+def _mesh(points: np.ndarray, h: float) -> np.ndarray:
+    """Nodes at every special point, elements no longer than h between them."""
+    pts = np.unique(np.round(points, 9))
+    out = [pts[:1]]
+    for a, b in zip(pts[:-1], pts[1:]):
+        k = max(1, int(np.ceil((b - a) / h - 1e-9)))
+        out.append(a + (b - a) * np.arange(1, k + 1) / k)
+    return np.concatenate(out)
+
+
+def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.25) -> InitialConfiguration:
+    """Solve the static initial configuration (see the module docstring) on a mesh of
+    element length <= ``mesh_size`` [m]."""
+    if design.messenger is None or design.droppers is None:
+        raise DesignError(f"design '{design.name}' has no messenger and droppers: its contact wire "
+                          "rests on a foundation and needs no initial configuration")
+    L, n_sp = design.span_length, design.spans
+    supports = L * np.arange(n_sp + 1)
+    dpos = np.concatenate([s + np.asarray(design.droppers.positions) for s in supports[:-1]])
+    stitch = design.stitch_wire
+    ends = []
+    if stitch is not None:
+        ends = np.concatenate([supports - stitch.length / 2, supports + stitch.length / 2])
+        ends = ends[(ends > 0) & (ends < supports[-1])]
+    x = _mesh(np.concatenate([supports, dpos, ends]), mesh_size)
+    node = {round(v, 9): i for i, v in enumerate(x)}
+    idx = lambda v: node[round(v, 9)]  # noqa: E731
+    h = design.contact_wire_height
+    # design heights at the droppers: parabolic pre-sag between the supports
+    s = (dpos - supports[np.searchsorted(supports, dpos) - 1]) / L
+    z_design = h - 4 * design.presag * s * (1 - s)
+    clamp_c = design.droppers.clamp_mass_contact * G
+    clamp_m = design.droppers.clamp_mass_messenger * G
+    # 1. contact wire: heights imposed at supports and droppers; the clamps hang on it
+    cw = design.contact_wire
+    beam = TensionedBeam(x, cw.EI, cw.T, -cw.mass_per_length * G)
+    fixed = [idx(v) for v in supports] + [idx(v) for v in dpos]
+    values = np.concatenate([np.full(supports.size, h), z_design])
+    loads = {idx(v): -clamp_c for v in dpos}
+    w_c, slope_c, R = beam.solve(fixed, values, loads)
+    steady = R[: supports.size]  # the steady arms hold the contact wire up at the supports
+    F_drop = R[supports.size:]  # upward pull of each dropper on the contact wire
+    # a dropper's own weight (length taken as the system height: ~1 N of ~100 N), half at each end
+    carried = np.zeros(dpos.size, dtype=bool)
+    w_dropper = design.droppers.mass_per_length * G * design.system_height
+    # 2. stitch wires carry the droppers within them; the messenger the others
+    mw = design.messenger
+    top = h + design.system_height
+    m_loads: dict[int, float] = {}
+    z_carrier = np.full(dpos.size, np.nan)
+    if stitch is not None:
+        for s0 in supports:
+            near = np.flatnonzero(np.abs(dpos - s0) < stitch.length / 2)
+            if near.size == 0:
+                continue
+            a, b = max(0.0, s0 - stitch.length / 2), min(supports[-1], s0 + stitch.length / 2)
+            xs = _mesh(np.concatenate([[a, s0, b], dpos[near]]), mesh_size)
+            sn = {round(v, 9): i for i, v in enumerate(xs)}
+            sw = TensionedBeam(xs, 0.0, stitch.T, -stitch.mass_per_length * G)
+            pl = {sn[round(dpos[j], 9)]: -(F_drop[j] + 0.5 * w_dropper + clamp_m) for j in near}
+            # fixed at the support; at its ends hung from the messenger (there taken at the
+            # support height: the messenger's sag over half a stitch wire is a second-order
+            # correction to the dropper length)
+            fx = [sn[round(v, 9)] for v in (a, s0, b) if round(v, 9) in sn]
+            ws, _, Rs = sw.solve(fx, np.full(len(fx), top), pl)
+            for j in near:
+                z_carrier[j] = ws[sn[round(dpos[j], 9)]]
+                carried[j] = True
+            for v, r in zip((a, s0, b), Rs):
+                if v not in (s0,):
+                    m_loads[idx(v)] = m_loads.get(idx(v), 0.0) - r
+    for j in np.flatnonzero(~carried):
+        m_loads[idx(dpos[j])] = m_loads.get(idx(dpos[j]), 0.0) - (F_drop[j] + 0.5 * w_dropper + clamp_m)
+    mb = TensionedBeam(x, mw.EI, mw.T, -mw.mass_per_length * G)
+    w_m, _, _ = mb.solve([idx(v) for v in supports], np.full(supports.size, top), m_loads)
+    for j in np.flatnonzero(~carried):
+        z_carrier[j] = w_m[idx(dpos[j])]
+    length = z_carrier - z_design
+    tension = F_drop + 0.5 * w_dropper
+    if np.any(length <= 0):
+        j = int(np.argmin(length))
+        raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would have length "
+                          f"{length[j]:.3f} m: the messenger lies below the contact wire there")
+    if np.any(tension <= 0):
+        j = int(np.argmin(tension))
+        raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would push "
+                          f"({tension[j]:.1f} N): the design heights cannot be held by droppers")
+    return InitialConfiguration(x=x, z_contact=w_c, slope_contact=slope_c, z_messenger=w_m, dropper_x=dpos,
+                                dropper_length=length, dropper_tension=tension, steady_arm_force=steady,
+                                support_x=supports, span_length=L, span_index=n_sp // 2)
