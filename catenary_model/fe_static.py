@@ -3,9 +3,10 @@
 Small-displacement statics of tensioned Euler-Bernoulli beams (Hermite cubic elements with
 bending and geometric stiffness) under gravity:
 
-1. the contact wire with its height imposed at the supports (steady arms) and at every
-   dropper (the design heights, with the pre-sag): the reactions there are the dropper
-   forces and the steady-arm loads;
+1. the contact wire with its design height imposed at every dropper (with the pre-sag) and
+   at every support: the steady arm's registration is set so that the wire is at the design
+   height there, and it carries the static reaction (dynamically the hinged arm only adds
+   its mass). The reactions at the droppers are the dropper forces;
 2. the stitch wires (tensioned strings fixed at the support, attached to the messenger at
    their ends) carrying the droppers within them, and the messenger (fixed at the
    supports) carrying the other droppers and the stitch wires' end loads;
@@ -68,12 +69,19 @@ class TensionedBeam:
                           shape=(2 * n, 2 * n)).tocsr()
         return K, f
 
-    def solve(self, fixed_nodes, fixed_values, point_loads=None):
+    def solve(self, fixed_nodes, fixed_values, point_loads=None, springs=None):
         """Displacements w at the nodes and reactions at the fixed nodes [N] (> 0: the support
-        pushes the beam up). ``point_loads``: {node: force [N] (> 0 up)}."""
+        pushes the beam up). ``point_loads``: {node: force [N] (> 0 up)}; ``springs``:
+        {node: (stiffness [N/m], rest height [m])}."""
         K, f = self.assemble()
         for node, F in (point_loads or {}).items():
             f[2 * node] += F
+        if springs:
+            ks = np.zeros(K.shape[0])
+            for node, (k, z_rest) in springs.items():
+                ks[2 * node] += k
+                f[2 * node] += k * z_rest
+            K = K + sp.diags(ks)
         n_dof = K.shape[0]
         fixed = np.asarray(fixed_nodes, dtype=int) * 2
         u = np.zeros(n_dof)
@@ -96,7 +104,7 @@ class InitialConfiguration:
     dropper_x: np.ndarray  # positions of all droppers
     dropper_length: np.ndarray
     dropper_tension: np.ndarray  # static tension (> 0: in tension)
-    steady_arm_force: np.ndarray  # upward force of each steady arm on the contact wire
+    support_force: np.ndarray  # upward static force of each steady arm (end anchors) on the contact wire
     support_x: np.ndarray
     span_length: float
     span_index: int  # the span whose height is given as z0 (the middle one)
@@ -153,14 +161,15 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.25) -> In
     z_design = h - 4 * design.presag * s * (1 - s)
     clamp_c = design.droppers.clamp_mass_contact * G
     clamp_m = design.droppers.clamp_mass_messenger * G
-    # 1. contact wire: heights imposed at supports and droppers; the clamps hang on it
+    # 1. contact wire: design heights imposed at the supports and the droppers; the clamps
+    #    hang on it
     cw = design.contact_wire
     beam = TensionedBeam(x, cw.EI, cw.T, -cw.mass_per_length * G)
     fixed = [idx(v) for v in supports] + [idx(v) for v in dpos]
     values = np.concatenate([np.full(supports.size, h), z_design])
     loads = {idx(v): -clamp_c for v in dpos}
     w_c, slope_c, R = beam.solve(fixed, values, loads)
-    steady = R[: supports.size]  # the steady arms hold the contact wire up at the supports
+    support_force = R[: supports.size]
     F_drop = R[supports.size:]  # upward pull of each dropper on the contact wire
     # a dropper's own weight (length taken as the system height: ~1 N of ~100 N), half at each end
     carried = np.zeros(dpos.size, dtype=bool)
@@ -208,5 +217,5 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.25) -> In
         raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would push "
                           f"({tension[j]:.1f} N): the design heights cannot be held by droppers")
     return InitialConfiguration(x=x, z_contact=w_c, slope_contact=slope_c, z_messenger=w_m, dropper_x=dpos,
-                                dropper_length=length, dropper_tension=tension, steady_arm_force=steady,
+                                dropper_length=length, dropper_tension=tension, support_force=support_force,
                                 support_x=supports, span_length=L, span_index=n_sp // 2)

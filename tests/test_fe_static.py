@@ -57,8 +57,14 @@ def test_vertical_equilibrium_of_the_contact_wire(seed):
     d, c = seed
     weight = d.contact_wire.mass_per_length * G * d.length + d.droppers.clamp_mass_contact * G * c.dropper_x.size
     w_dropper = d.droppers.mass_per_length * G * d.system_height
-    carried = np.sum(c.dropper_tension - 0.5 * w_dropper) + np.sum(c.steady_arm_force)
+    carried = np.sum(c.dropper_tension - 0.5 * w_dropper) + np.sum(c.support_force)
     assert carried == pytest.approx(weight, rel=1e-10)
+
+
+def test_design_heights_hold_at_supports_and_droppers(seed):
+    d, c = seed
+    assert np.allclose(c.contact_height(c.support_x), d.contact_wire_height, atol=1e-12)
+    assert np.allclose(c.contact_height(c.dropper_x), d.contact_wire_height, atol=1e-12)
 
 
 def test_a_messenger_too_low_is_refused():
