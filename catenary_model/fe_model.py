@@ -1,0 +1,175 @@
+"""Assembled finite-element model of a catenary about its static configuration (issue 4).
+
+Vertical motion of every wire as tensioned Euler-Bernoulli beams (Hermite cubics: bending,
+geometric stiffness, consistent mass), droppers as vertical bars between the contact wire
+and what carries them (messenger or stitch wire; tension-only in the dynamics), steady arms
+as a mass (and a spring) at the contact wire over every support, clamp masses lumped,
+messenger and stitch wires fixed at the supports, wires anchored at the first and last
+supports. Stiffness and mass are assembled as COO triplets then converted once to CSR.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .design import G, CatenaryDesign, DesignError
+from .fe_static import InitialConfiguration, _mesh, beam_stiffness, initial_configuration
+
+__all__ = ["beam_mass", "FEModel", "assemble", "vertical_stiffness"]
+
+
+def beam_mass(l: float, m: float) -> np.ndarray:
+    """Consistent 4x4 mass of a Hermite beam element of mass per length m [kg/m]."""
+    return m * l / 420 * np.array([[156, 22 * l, 54, -13 * l], [22 * l, 4 * l**2, 13 * l, -3 * l**2],
+                                   [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l**2, -22 * l, 4 * l**2]])
+
+
+@dataclass
+class FEModel:
+    """K, M (CSR, free dofs only), the dof of every contact-wire node, the droppers."""
+
+    design: CatenaryDesign
+    config: InitialConfiguration
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    x_contact: np.ndarray  # contact-wire node positions [m]
+    contact_dof: np.ndarray  # free-dof index of each contact-wire node's w (-1 if fixed)
+    dropper_dofs: np.ndarray  # (n_droppers, 2): (contact dof, carrier dof), -1 if fixed
+    dropper_k: np.ndarray  # axial stiffness of each dropper [N/m]
+
+    @property
+    def n_dof(self) -> int:
+        return self.K.shape[0]
+
+
+class _Builder:
+    def __init__(self):
+        self.n = 0
+        self.rows, self.cols, self.kv, self.mv = [], [], [], []
+        self.fixed: set[int] = set()
+
+    def new(self, k: int) -> np.ndarray:
+        out = np.arange(self.n, self.n + k)
+        self.n += k
+        return out
+
+    def add(self, dofs, k=None, m=None):
+        dofs = np.asarray(dofs)
+        nd = dofs.size
+        self.rows.append(np.repeat(dofs, nd))
+        self.cols.append(np.tile(dofs, nd))
+        self.kv.append(np.zeros(nd * nd) if k is None else np.asarray(k, float).ravel())
+        self.mv.append(np.zeros(nd * nd) if m is None else np.asarray(m, float).ravel())
+
+    def wire(self, x, EI, T, mpl, w_dofs, r_dofs):
+        for e, l in enumerate(np.diff(x)):
+            d = [w_dofs[e], r_dofs[e], w_dofs[e + 1], r_dofs[e + 1]]
+            self.add(d, beam_stiffness(l, EI, T), beam_mass(l, mpl))
+
+    def matrices(self):
+        r, c = np.concatenate(self.rows), np.concatenate(self.cols)
+        K = sp.coo_matrix((np.concatenate(self.kv), (r, c)), shape=(self.n, self.n)).tocsr()
+        M = sp.coo_matrix((np.concatenate(self.mv), (r, c)), shape=(self.n, self.n)).tocsr()
+        keep = np.setdiff1d(np.arange(self.n), sorted(self.fixed))
+        new_index = -np.ones(self.n, dtype=int)
+        new_index[keep] = np.arange(keep.size)
+        return K[keep][:, keep].tocsr(), M[keep][:, keep].tocsr(), new_index
+
+
+def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
+             config: InitialConfiguration | None = None) -> FEModel:
+    """Build K and M of the design about its initial configuration (element length <= mesh_size)."""
+    if design.messenger is None:
+        raise DesignError(f"design '{design.name}': assemble() models a messenger-and-dropper "
+                          "catenary; a wire on a foundation is modelled by the uniform-string model")
+    conf = config or initial_configuration(design, mesh_size)
+    L, n_sp = design.span_length, design.spans
+    supports = conf.support_x
+    dpos = conf.dropper_x
+    stitch = design.stitch_wire
+    carried = np.zeros(dpos.size, dtype=bool)
+    b = _Builder()
+    # contact wire
+    xc = conf.x
+    wc, rc = b.new(xc.size), b.new(xc.size)
+    cw = design.contact_wire
+    b.wire(xc, cw.EI, cw.T, cw.mass_per_length, wc, rc)
+    nc = {round(v, 9): i for i, v in enumerate(xc)}
+    b.fixed.update({int(wc[0]), int(wc[-1])})  # anchored at the first and last supports
+    for s0 in supports[1:-1]:  # steady arms
+        i = nc[round(s0, 9)]
+        b.add([wc[i]], [[design.steady_arm.stiffness]], [[design.steady_arm.mass]])
+    # messenger (its own mesh: supports, the droppers it carries, the stitch-wire ends)
+    mw = design.messenger
+    ends = []
+    if stitch is not None:
+        for s0 in supports:
+            near = np.abs(dpos - s0) < stitch.length / 2
+            carried |= near
+            ends += [s0 - stitch.length / 2, s0 + stitch.length / 2]
+    ends = np.array([e for e in ends if 0 < e < supports[-1]])
+    xm = _mesh(np.concatenate([supports, dpos[~carried], ends]), mesh_size)
+    wm, rm = b.new(xm.size), b.new(xm.size)
+    b.wire(xm, mw.EI, mw.T, mw.mass_per_length, wm, rm)
+    nm = {round(v, 9): i for i, v in enumerate(xm)}
+    b.fixed.update(int(wm[nm[round(s0, 9)]]) for s0 in supports)
+    carrier = np.full(dpos.size, -1)
+    for j in np.flatnonzero(~carried):
+        carrier[j] = wm[nm[round(dpos[j], 9)]]
+    # stitch wires: fixed at the support, their ends tied to the messenger
+    if stitch is not None:
+        for s0 in supports:
+            near = np.flatnonzero(np.abs(dpos - s0) < stitch.length / 2)
+            if near.size == 0:
+                continue
+            a, e = max(0.0, s0 - stitch.length / 2), min(supports[-1], s0 + stitch.length / 2)
+            xs = _mesh(np.concatenate([[a, s0, e], dpos[near]]), mesh_size)
+            ws, rs = b.new(xs.size), b.new(xs.size)
+            ns = {round(v, 9): i for i, v in enumerate(xs)}
+            for v in (a, e):  # tie: the stitch wire's end moves with the messenger there
+                i = ns[round(v, 9)]
+                if 0 < v < supports[-1]:
+                    b.fixed.add(int(ws[i]))  # the dof given up for the messenger's
+                    ws[i] = wm[nm[round(v, 9)]]
+                else:
+                    b.fixed.add(int(ws[i]))
+            b.fixed.add(int(ws[ns[round(s0, 9)]]))
+            b.wire(xs, 0.0, stitch.T, stitch.mass_per_length, ws, rs)
+            for j in near:
+                carrier[j] = ws[ns[round(dpos[j], 9)]]
+    # droppers: vertical bars, k = EA / l (or the given stiffness); masses lumped at the ends
+    dr = design.droppers
+    k_d = np.full(dpos.size, dr.stiffness) if dr.stiffness else dr.EA / conf.dropper_length
+    m_half = 0.5 * dr.mass_per_length * conf.dropper_length
+    dd = np.empty((dpos.size, 2), dtype=int)
+    for j, x in enumerate(dpos):
+        c_dof = wc[nc[round(x, 9)]]
+        t_dof = carrier[j]
+        b.add([c_dof, t_dof], k_d[j] * np.array([[1, -1], [-1, 1]]),
+              np.diag([m_half[j] + dr.clamp_mass_contact, m_half[j] + dr.clamp_mass_messenger]))
+        dd[j] = (c_dof, t_dof)
+    K, M, new_index = b.matrices()
+    return FEModel(design=design, config=conf, K=K, M=M, x_contact=xc, contact_dof=new_index[wc],
+                   dropper_dofs=new_index[dd], dropper_k=k_d)
+
+
+def vertical_stiffness(model: FEModel, x) -> np.ndarray:
+    """Static vertical stiffness k_z = F / w of the contact wire under a point force at each
+    position x [m] (contact-wire nodes), all droppers in tension [N/m]."""
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    xc = model.x_contact
+    idx = np.clip(np.searchsorted(xc, x), 1, xc.size - 1)
+    idx = np.where(np.abs(xc[idx - 1] - x) < np.abs(xc[idx] - x), idx - 1, idx)  # the nearest node
+    if not np.allclose(xc[idx], x, atol=1e-6):
+        raise DesignError("vertical_stiffness: the positions must be contact-wire nodes")
+    dofs = model.contact_dof[idx]
+    if np.any(dofs < 0):
+        raise DesignError("vertical_stiffness: a position is at a fixed node (an anchor)")
+    lu = spla.splu(model.K.tocsc())
+    rhs = np.zeros((model.n_dof, dofs.size))
+    rhs[dofs, np.arange(dofs.size)] = 1.0
+    w = lu.solve(rhs)
+    return 1.0 / w[dofs, np.arange(dofs.size)]

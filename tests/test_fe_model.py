@@ -1,0 +1,56 @@
+"""Assembled FE catenary (issue 4, point 3 first part): matrices and the static stiffness k_z."""
+import numpy as np
+import pytest
+
+from catenary_model.design import load_design
+from catenary_model.fe_model import assemble, vertical_stiffness
+
+
+@pytest.fixture(scope="module")
+def seed_model():
+    return assemble(load_design("seed"))
+
+
+def test_matrices_symmetric_and_mass_positive(seed_model):
+    K, M = seed_model.K, seed_model.M
+    assert abs(K - K.T).max() < 1e-6 * abs(K).max()
+    assert abs(M - M.T).max() < 1e-12 * abs(M).max()
+    rng = np.random.default_rng(0)
+    v = rng.standard_normal((K.shape[0], 4))
+    assert np.all(np.einsum("ij,ij->j", v, M @ v) > 0)
+    assert np.all(np.einsum("ij,ij->j", v, K @ v) > 0)
+
+
+def _span_nodes(model, span):
+    a = model.config.support_x[span]
+    L = model.design.span_length
+    return model.x_contact[(model.x_contact >= a) & (model.x_contact <= a + L + 1e-9)], a
+
+
+def test_kz_symmetric_in_an_interior_span(seed_model):
+    x, a = _span_nodes(seed_model, 15)
+    kz = vertical_stiffness(seed_model, x)
+    mirror = vertical_stiffness(seed_model, a + seed_model.design.span_length - (x - a))
+    assert np.allclose(kz, mirror, rtol=1e-6)
+
+
+def test_kz_converges_with_the_mesh():
+    """k_z at a support, the first dropper and mid-span for elements of 1, 0.5, 0.25 m:
+    successive differences shrink (observed ratio ~2.4, order ~1.3: lower than the Hermite
+    elements alone would give; to be explained with the dynamics), 0.5 % or less at 0.25 m."""
+    d = load_design("seed")
+    a = 15 * d.span_length
+    pts = a + np.array([0.0, 6.0, 32.5])
+    k = [vertical_stiffness(assemble(d, mesh_size=h), pts) for h in (1.0, 0.5, 0.25)]
+    d1, d2 = np.abs(k[1] - k[0]), np.abs(k[2] - k[1])
+    assert np.all(d2 < d1 / 2) and np.all(d2 / k[2] < 5e-3)
+
+
+def test_kz_of_the_seed_line_is_of_the_papers_order(seed_model):
+    """Paper: mean 2538.7 N/m, 2200-2800 N/m along a span (Fig. 7). Before calibration of the
+    values the paper leaves out (issue 4, point 7), ours is within 15 % of the mean."""
+    x, _ = _span_nodes(seed_model, 15)
+    kz = vertical_stiffness(seed_model, x)
+    mean = np.trapezoid(kz, x) / seed_model.design.span_length
+    assert 2538.7 * 0.85 < mean < 2538.7 * 1.15
+    assert kz.min() > 2000 and kz.max() < 3500
