@@ -37,6 +37,7 @@ class FEModel:
     M: sp.csr_matrix
     x_contact: np.ndarray  # contact-wire node positions [m]
     contact_dof: np.ndarray  # free-dof index of each contact-wire node's w (-1 if fixed)
+    contact_rot_dof: np.ndarray  # free-dof index of each contact-wire node's slope
     dropper_dofs: np.ndarray  # (n_droppers, 2): (contact dof, carrier dof), -1 if fixed
     dropper_k: np.ndarray  # axial stiffness of each dropper [N/m]
 
@@ -153,7 +154,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
         dd[j] = (c_dof, t_dof)
     K, M, new_index = b.matrices()
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=xc, contact_dof=new_index[wc],
-                   dropper_dofs=new_index[dd], dropper_k=k_d)
+                   contact_rot_dof=new_index[rc], dropper_dofs=new_index[dd], dropper_k=k_d)
 
 
 def vertical_stiffness(model: FEModel, x) -> np.ndarray:
