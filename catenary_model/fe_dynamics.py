@@ -38,7 +38,9 @@ class FEDynamics(TimeStepper):
 
     Inputs: the contact forces [N] (> 0 up) of the pantographs; outputs: the wire's
     displacement from its static configuration at each contact point [m]. Contact point i
-    runs at ``x0 + offsets[i] + v t``.
+    runs at ``x0 + offsets[i] + v t``. HHT weighs the loads at both ends of the step: with
+    ``hold="zoh"`` the input is held over the step, with "foh" (and "quadratic", which HHT
+    cannot use beyond the end values) it is the value at the end of the step.
 
     Parameters
     ----------
@@ -60,11 +62,11 @@ class FEDynamics(TimeStepper):
 
     def __init__(self, model: FEModel, h: float = 1e-3, v: float = 0.0, x0: float = 0.0,
                  offsets=(0.0,), initial_forces=None, hht: dict | None = None,
-                 max_slack_iterations: int = 20) -> None:
+                 max_slack_iterations: int = 20, hold: str = "foh") -> None:
         n = len(offsets)
         self.input_names = tuple(f"F_contact_{i + 1}" for i in range(n))
         self.output_names = tuple(f"w_{i + 1}" for i in range(n))
-        super().__init__(hold="zoh")
+        super().__init__(hold="foh" if hold == "quadratic" else hold)
         self.model = model
         self.h = require_positive("h", h)
         self.v, self.x0 = float(v), float(x0)
@@ -171,7 +173,7 @@ class FEDynamics(TimeStepper):
         ahat = (u + dt * v) / (b * dt**2) + (0.5 - b) / b * acc
         vhat = g / (b * dt) * (u + dt * v) + g * dt * (0.5 - b) / b * acc - v - dt * (1 - g) * acc
         F_new = self._inputs
-        F_old = self._prev_inputs
+        F_old = self._inputs if self.hold == "zoh" else self._prev_inputs  # held, or ramped
         f = (1 + a) * self._load(self.time + dt, F_new) - a * self._load(self.time, F_old)
         rhs_m = ahat + (1 + a) * self.aR * vhat + a * self.aR * v
         old_k = a * self.bR * v + a * u  # the stiffness terms at t_n
@@ -184,12 +186,20 @@ class FEDynamics(TimeStepper):
         u0 = self._lu.solve(rhs)
         self._vhat = vhat
         slack = self.slack.copy()
+        seen = []
         for _ in range(self.max_slack_iterations):
             u_new = self._with_slack(u0, rhs, slack)
             T = self._T0 - self._dk * self._elongation(u_new)
-            new_slack = T < 0.0
+            new_slack = T < -1e-9 * self._T0
             if np.array_equal(new_slack, slack):
                 break
+            if any(np.array_equal(new_slack, s_) for s_ in seen):
+                # the active set cycles (a dropper on the edge of slackening): slacken the union
+                # of the cycle, which leaves no dropper in compression
+                slack = np.logical_or.reduce(seen + [new_slack])
+                u_new = self._with_slack(u0, rhs, slack)
+                break
+            seen.append(slack)
             slack = new_slack
         else:
             raise StepError(f"the set of slack droppers does not settle at t = {self.time + dt:.6g} s")
@@ -219,3 +229,10 @@ class FEDynamics(TimeStepper):
 
     def outputs(self) -> np.ndarray:
         return self.wire_displacement()
+
+    def support_uplift(self) -> np.ndarray:
+        """Current vertical displacement of the contact wire at every support [m]."""
+        xc = self.model.x_contact
+        idx = np.searchsorted(xc, self.model.config.support_x)
+        dofs = self.model.contact_dof[np.clip(idx, 0, xc.size - 1)]
+        return np.where(dofs >= 0, self.u[np.maximum(dofs, 0)], 0.0)

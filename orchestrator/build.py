@@ -37,6 +37,8 @@ FMU_SPECS = {
     "Pantograph2Mass": FmuSpec("Pantograph2Mass", "pcosim_pantograph2mass.py", ("pantograph_model",)),
     "CatenaryASM2": FmuSpec("CatenaryASM2", "pcosim_catenary_asm2.py",
                             ("catenary_model", "pantograph_model"), variable_step=False),
+    "CatenaryFE": FmuSpec("CatenaryFE", "pcosim_catenary_fe.py",
+                          ("catenary_model", "pantograph_model"), variable_step=False),
 }
 
 # base-unit exponents (kg, m, s) of the units the FMUs use
@@ -55,7 +57,7 @@ def _script(spec: FmuSpec) -> Path:
 def _sources(spec: FmuSpec) -> list[Path]:
     files = [_script(spec), FMU_SRC / "pcosim_fmu_support.py", Path(__file__)]
     for pkg in spec.packages:
-        files += sorted((REPO_ROOT / pkg).glob("*.py"))
+        files += sorted((REPO_ROOT / pkg).glob("*.py")) + sorted((REPO_ROOT / pkg).glob("designs/*.toml"))
     return files
 
 

@@ -1,0 +1,121 @@
+"""FMU `CatenaryFE`: the finite-element catenary for 1 or 2 moving pantographs (FMI 2.0 CS).
+
+Same interface as `CatenaryASM2` (inputs ``F_contact_1``, ``F_contact_2``; outputs
+``z_wire_1``, ``z_wire_2``, ``x_1``, ``x_2``, ``w_1``, ``w_2``) plus ``uplift_max``, the
+largest steady-arm uplift at the moment. The design is a preset (seed, en50318_2002) or a
+design TOML file; the line starts in static equilibrium under ``F_mean`` at the contact
+points. The physics is ``catenary_model.fe_dynamics.FEDynamics`` (HHT-alpha, slack droppers);
+this class registers variables and delegates.
+"""
+from __future__ import annotations
+
+from pythonfmu import Fmi2Slave
+
+from pcosim_fmu_support import (Fmi2Status, get_reals, hold_mode, pin_globals, register_table, restore,
+                                set_reals, snapshot)
+
+_TABLE = [
+    ("F_contact_1", "input", "continuous", "N", "contact force of pantograph 1 (leading), > 0 pushes the wire up", 0.0),
+    ("F_contact_2", "input", "continuous", "N", "contact force of pantograph 2 (trailing)", 0.0),
+    ("z_wire_1", "output", "continuous", "m", "contact-wire height at point 1", 0.0),
+    ("z_wire_2", "output", "continuous", "m", "contact-wire height at point 2", 0.0),
+    ("x_1", "output", "continuous", "m", "position of contact point 1 along the line", 0.0),
+    ("x_2", "output", "continuous", "m", "position of contact point 2 along the line", 0.0),
+    ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its static height", 0.0),
+    ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its static height", 0.0),
+    ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
+    ("design", "parameter", "fixed", "", "design preset (seed, en50318_2002) or a design TOML file", "seed"),
+    ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
+    ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
+    ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
+    ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 130.0),
+    ("F_mean", "parameter", "fixed", "N", "contact force the line is in static equilibrium with at t = 0", 157.3),
+    ("mesh_size", "parameter", "fixed", "m", "largest element length", 0.25),
+    ("input_interpolation", "parameter", "fixed", "",
+     "0: forces are held over a step (FMI default); 1 or 2: they are the values at the end of the step", 0),
+]
+_DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2", "uplift_max")}
+
+
+class CatenaryFE(Fmi2Slave):
+    TABLE = _TABLE
+    DEPENDENCIES = _DEPENDENCIES
+    author = "pcosim"
+    description = ("finite-element catenary (tensioned beams, slack droppers, HHT-alpha) for 1 or 2 "
+                   "moving pantographs")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        register_table(self, self.TABLE)
+        self.model = None
+        self.fe = None
+        self._extra_state = {}
+
+    def exit_initialization_mode(self):
+        from catenary_model.design import load_design
+        from catenary_model.fe_model import assemble
+        try:
+            if self.n_pantographs not in (1, 2):
+                raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")
+            if self.n_pantographs == 2 and not self.L > 0:
+                raise ValueError(f"parameter 'L' must be > 0 for two pantographs (got {self.L:g})")
+            if not self.speed >= 0:
+                raise ValueError(f"parameter 'speed' must be >= 0 m/s (got {self.speed:g})")
+            if not 0.01 <= self.mesh_size <= 5.0:
+                raise ValueError(f"parameter 'mesh_size' must be in [0.01, 5] m (got {self.mesh_size:g})")
+            design = load_design(self.design)
+            self.fe = assemble(design, mesh_size=self.mesh_size)
+            self._hold = hold_mode(self.input_interpolation)
+        except ValueError as exc:
+            self.log(str(exc), Fmi2Status.error)
+            raise
+        self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs", Fmi2Status.ok)
+        self._extra_state = {"t": 0.0}
+        self._make(1e-3)  # factorised for 1 ms; again at the first step if that differs
+        self._write(self.model.positions(0.0), self.model.outputs(), 0.0)
+
+    def _offsets(self):
+        return (self.L, 0.0) if self.n_pantographs == 2 else (0.0,)
+
+    def _make(self, h):
+        from catenary_model.fe_dynamics import FEDynamics
+        self.model = FEDynamics(self.fe, h=h, v=self.speed, x0=self.x_start, offsets=self._offsets(),
+                                initial_forces=[self.F_mean] * self.n_pantographs, hold=self._hold)
+
+    def _write(self, x, w, uplift):
+        z = self.fe.config.contact_height(x)
+        self.x_1, self.w_1, self.z_wire_1 = float(x[0]), float(w[0]), float(z[0] + w[0])
+        if self.n_pantographs == 2:
+            self.x_2, self.w_2, self.z_wire_2 = float(x[1]), float(w[1]), float(z[1] + w[1])
+        else:
+            self.x_2, self.w_2, self.z_wire_2 = self.x_1, self.w_1, self.z_wire_1
+        self.uplift_max = float(uplift)
+
+    def do_step(self, current_time, step_size):
+        try:
+            if self.model.n_steps == 0 and abs(step_size - self.model.h) > 1e-12:
+                self._make(step_size)
+            F = (self.F_contact_1, self.F_contact_2) if self.n_pantographs == 2 else (self.F_contact_1,)
+            self.model.set_inputs(F)
+            w = self.model.step(step_size)
+            self._extra_state["t"] = current_time + step_size
+            self._write(self.model.positions(self.model.time), w, self.model.support_uplift().max())
+        except Exception as exc:
+            self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
+            raise
+        return True
+
+    def get_real(self, vrs):
+        return get_reals(self, vrs)
+
+    def set_real(self, vrs, values):
+        set_reals(self, vrs, values)
+
+    def _get_fmu_state(self):
+        return snapshot(self, self.TABLE, self.model)
+
+    def _set_fmu_state(self, state):
+        restore(self, state, self.model)
+
+
+pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
