@@ -24,6 +24,29 @@ from .fe_model import FEModel
 
 __all__ = ["HHT_PAPER", "FEDynamics"]
 
+
+class _BandedSPD:
+    """Cholesky factor of a symmetric positive definite matrix with a narrow band (the FE
+    dofs are ordered along the line): one banded triangular solve pair per step."""
+
+    def __init__(self, A):
+        from scipy.linalg import cholesky_banded
+        A = A.tocoo()
+        low = A.row >= A.col
+        bw = int(np.max(A.row[low] - A.col[low]))
+        ab = np.zeros((bw + 1, A.shape[0]))
+        ab[A.row[low] - A.col[low], A.col[low]] += A.data[low]
+        self.bw = bw
+        self._cb = np.asfortranarray(cholesky_banded(ab, lower=True))
+        from scipy.linalg.lapack import dpbtrs
+        self._dpbtrs = dpbtrs
+
+    def solve(self, b):
+        x, info = self._dpbtrs(self._cb, b, lower=1)
+        if info != 0:
+            raise StepError(f"banded solve failed (LAPACK info {info})")
+        return x
+
 #: The paper's HHT constants (Appendix A).
 HHT_PAPER = {"alpha": -0.05, "beta": 0.2756, "gamma": 0.55}
 
@@ -82,8 +105,7 @@ class FEDynamics(TimeStepper):
         dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
         self.c_m = 1 / (b * dt**2) + (1 + a) * g / (b * dt) * self.aR
         self.c_k = (1 + a) + (1 + a) * g / (b * dt) * self.bR
-        Keff = (self.c_m * M + self.c_k * K).tocsc()
-        self._lu = spla.splu(Keff)
+        self._lu = _BandedSPD(self.c_m * M + self.c_k * K)
         # droppers: b_j = e_contact - e_carrier; K holds k_j b_j b_j^T; slack removes it
         dd = model.dropper_dofs
         self._dk = model.dropper_k

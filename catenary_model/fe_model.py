@@ -51,10 +51,12 @@ class _Builder:
         self.n = 0
         self.rows, self.cols, self.kv, self.mv = [], [], [], []
         self.fixed: set[int] = set()
+        self.x_of: list[np.ndarray] = []
 
-    def new(self, k: int) -> np.ndarray:
+    def new(self, k: int, x=None) -> np.ndarray:
         out = np.arange(self.n, self.n + k)
         self.n += k
+        self.x_of.append(np.zeros(k) if x is None else np.asarray(x, dtype=float))
         return out
 
     def add(self, dofs, k=None, m=None):
@@ -75,6 +77,9 @@ class _Builder:
         K = sp.coo_matrix((np.concatenate(self.kv), (r, c)), shape=(self.n, self.n)).tocsr()
         M = sp.coo_matrix((np.concatenate(self.mv), (r, c)), shape=(self.n, self.n)).tocsr()
         keep = np.setdiff1d(np.arange(self.n), sorted(self.fixed))
+        # free dofs ordered along the line: the matrices become narrow bands
+        xd = np.concatenate(self.x_of)
+        keep = keep[np.argsort(xd[keep], kind="stable")]
         new_index = -np.ones(self.n, dtype=int)
         new_index[keep] = np.arange(keep.size)
         return K[keep][:, keep].tocsr(), M[keep][:, keep].tocsr(), new_index
@@ -95,7 +100,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
     b = _Builder()
     # contact wire
     xc = conf.x
-    wc, rc = b.new(xc.size), b.new(xc.size)
+    wc, rc = b.new(xc.size, xc), b.new(xc.size, xc)
     cw = design.contact_wire
     b.wire(xc, cw.EI, cw.T, cw.mass_per_length, wc, rc)
     nc = {round(v, 9): i for i, v in enumerate(xc)}
@@ -113,7 +118,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
             ends += [s0 - stitch.length / 2, s0 + stitch.length / 2]
     ends = np.array([e for e in ends if 0 < e < supports[-1]])
     xm = _mesh(np.concatenate([supports, dpos[~carried], ends]), mesh_size)
-    wm, rm = b.new(xm.size), b.new(xm.size)
+    wm, rm = b.new(xm.size, xm), b.new(xm.size, xm)
     b.wire(xm, mw.EI, mw.T, mw.mass_per_length, wm, rm)
     nm = {round(v, 9): i for i, v in enumerate(xm)}
     b.fixed.update(int(wm[nm[round(s0, 9)]]) for s0 in supports)
@@ -128,7 +133,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
                 continue
             a, e = max(0.0, s0 - stitch.length / 2), min(supports[-1], s0 + stitch.length / 2)
             xs = _mesh(np.concatenate([[a, s0, e], dpos[near]]), mesh_size)
-            ws, rs = b.new(xs.size), b.new(xs.size)
+            ws, rs = b.new(xs.size, xs), b.new(xs.size, xs)
             ns = {round(v, 9): i for i, v in enumerate(xs)}
             for v in (a, e):  # tie: the stitch wire's end moves with the messenger there
                 i = ns[round(v, 9)]
