@@ -9,9 +9,10 @@ Every value is checked; errors name the key, the value and the valid range.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+
+from pantograph_model._checks import read_toml
 
 from ._checks import ParameterError
 
@@ -280,14 +281,7 @@ def load_design(name_or_path: str | Path) -> CatenaryDesign:
     elif not p.suffix:
         raise DesignError(f"unknown design preset '{name_or_path}'; presets are {list(PRESETS)} "
                           "(or give a .toml file)")
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise DesignError(f"design file '{p}' does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DesignError(f"design file '{p}' cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise DesignError(f"design file '{p}' is not valid TOML: {exc}") from None
+    data = read_toml(p, "design file", DesignError)
     return design_from_dict(data, where=f"'{p.name}'")
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .design import G, CatenaryDesign, DesignError
+from .design import CatenaryDesign, DesignError
 from .fe_static import InitialConfiguration, _mesh, beam_stiffness, initial_configuration
 
 __all__ = ["beam_mass", "FEModel", "assemble", "vertical_stiffness"]
@@ -92,7 +92,6 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
         raise DesignError(f"design '{design.name}': assemble() models a messenger-and-dropper "
                           "catenary; a wire on a foundation is modelled by the uniform-string model")
     conf = config or initial_configuration(design, mesh_size)
-    L, n_sp = design.span_length, design.spans
     supports = conf.support_x
     dpos = conf.dropper_x
     stitch = design.stitch_wire

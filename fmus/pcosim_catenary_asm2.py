@@ -13,19 +13,10 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
-from pcosim_fmu_support import (Fmi2Status, get_reals, hold_mode, pin_globals, register_table, restore,
-                                set_reals, snapshot)
+from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, get_reals, hold_mode, pin_globals,
+                                register_table, restore, set_reals, snapshot)
 
-_TABLE = [
-    # name, causality, variability, unit, description, start
-    ("F_contact_1", "input", "continuous", "N", "contact force of pantograph 1 (leading), > 0 pushes the wire up", 0.0),
-    ("F_contact_2", "input", "continuous", "N", "contact force of pantograph 2 (trailing)", 0.0),
-    ("z_wire_1", "output", "continuous", "m", "contact-wire height at point 1", 0.0),
-    ("z_wire_2", "output", "continuous", "m", "contact-wire height at point 2", 0.0),
-    ("x_1", "output", "continuous", "m", "position of contact point 1", 0.0),
-    ("x_2", "output", "continuous", "m", "position of contact point 2", 0.0),
-    ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its initial height", 0.0),
-    ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its initial height", 0.0),
+_TABLE = CATENARY_INTERFACE + [
     ("T", "parameter", "fixed", "N", "string tension", 31500.0),
     ("k", "parameter", "fixed", "N/m2", "support stiffness per unit length", 51.15),
     ("mu", "parameter", "fixed", "kg/m", "linear density", 1.4735),

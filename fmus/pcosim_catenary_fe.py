@@ -11,18 +11,10 @@ from __future__ import annotations
 
 from pythonfmu import Fmi2Slave
 
-from pcosim_fmu_support import (Fmi2Status, get_reals, hold_mode, pin_globals, register_table, restore,
-                                set_reals, snapshot)
+from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, get_reals, hold_mode, pin_globals,
+                                register_table, restore, set_reals, snapshot)
 
-_TABLE = [
-    ("F_contact_1", "input", "continuous", "N", "contact force of pantograph 1 (leading), > 0 pushes the wire up", 0.0),
-    ("F_contact_2", "input", "continuous", "N", "contact force of pantograph 2 (trailing)", 0.0),
-    ("z_wire_1", "output", "continuous", "m", "contact-wire height at point 1", 0.0),
-    ("z_wire_2", "output", "continuous", "m", "contact-wire height at point 2", 0.0),
-    ("x_1", "output", "continuous", "m", "position of contact point 1 along the line", 0.0),
-    ("x_2", "output", "continuous", "m", "position of contact point 2 along the line", 0.0),
-    ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its static height", 0.0),
-    ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its static height", 0.0),
+_TABLE = CATENARY_INTERFACE + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
     ("design", "parameter", "fixed", "", "design preset (seed, en50318_2002) or a design TOML file", "seed"),
     ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),

@@ -7,13 +7,11 @@ writes neither).
 """
 from __future__ import annotations
 
-import copy
-
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 __all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
-           "pin_globals", "hold_mode", "get_reals", "set_reals"]
+           "pin_globals", "hold_mode", "get_reals", "set_reals", "CATENARY_INTERFACE"]
 
 _PINS: list = []
 
@@ -34,6 +32,19 @@ _CAUS = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
          "output": Fmi2Causality.output, "local": Fmi2Causality.local}
 _VAR = {"fixed": Fmi2Variability.fixed, "tunable": Fmi2Variability.tunable,
         "continuous": Fmi2Variability.continuous, "discrete": Fmi2Variability.discrete}
+
+
+#: The interface every catenary FMU shares (name, causality, variability, unit, description, start).
+CATENARY_INTERFACE = [
+    ("F_contact_1", "input", "continuous", "N", "contact force of pantograph 1 (leading), > 0 pushes the wire up", 0.0),
+    ("F_contact_2", "input", "continuous", "N", "contact force of pantograph 2 (trailing)", 0.0),
+    ("z_wire_1", "output", "continuous", "m", "contact-wire height at point 1", 0.0),
+    ("z_wire_2", "output", "continuous", "m", "contact-wire height at point 2", 0.0),
+    ("x_1", "output", "continuous", "m", "position of contact point 1", 0.0),
+    ("x_2", "output", "continuous", "m", "position of contact point 2", 0.0),
+    ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its initial height", 0.0),
+    ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its initial height", 0.0),
+]
 
 
 def hold_mode(input_interpolation: int) -> str:

@@ -271,7 +271,6 @@ def _cmd_build(a) -> int:
 
 
 def _run_and_report(scenario_path, a, out: Path) -> int:
-    from .execution import RunOutcome  # noqa: F401  (documented outcome type)
     from .fmi import FmuError
     from .run import run_scenario
     from .system import ScenarioError, load_scenario

@@ -6,9 +6,10 @@ match) before anything runs. Every error names the offending key and lists the v
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+from pantograph_model._checks import read_toml
 
 from .fmi import model_info
 
@@ -244,12 +245,5 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file (errors name the file and the key)."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file '{p}' does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"scenario file '{p}' cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario file '{p}' is not valid TOML: {exc}") from None
+    data = read_toml(p, "scenario file", ScenarioError)
     return parse_scenario(data, base_dir=p.resolve().parent, where=f"'{p.name}'")

@@ -1,11 +1,10 @@
 """Typed parameters of a lumped pantograph: a vertical chain of masses, head first (SI units)."""
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ._checks import ParameterError, require
+from ._checks import ParameterError, read_toml, require
 
 __all__ = ["PantographParameters", "SEED_PANTOGRAPH"]
 
@@ -97,15 +96,7 @@ class PantographParameters:
     @classmethod
     def from_toml(cls, path: str | Path) -> "PantographParameters":
         """Read a table ``[pantograph]`` (or a top-level table) from a TOML file."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"pantograph file '{path}' does not exist") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"pantograph file '{path}' cannot be read: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"pantograph file '{path}' is not valid TOML: {exc}") from None
+        data = read_toml(path, "pantograph file")
         return cls.from_dict(data.get("pantograph", data))
 
 
