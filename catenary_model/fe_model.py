@@ -89,8 +89,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
              config: InitialConfiguration | None = None) -> FEModel:
     """Build K and M of the design about its initial configuration (element length <= mesh_size)."""
     if design.messenger is None:
-        raise DesignError(f"design '{design.name}': assemble() models a messenger-and-dropper "
-                          "catenary; a wire on a foundation is modelled by the uniform-string model")
+        return _assemble_on_foundation(design, mesh_size)
     conf = config or initial_configuration(design, mesh_size)
     supports = conf.support_x
     dpos = conf.dropper_x
@@ -159,6 +158,35 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
     K, M, new_index = b.matrices()
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=xc, contact_dof=new_index[wc],
                    contact_rot_dof=new_index[rc], dropper_dofs=new_index[dd], dropper_k=k_d)
+
+
+def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel:
+    """The contact wire alone on a continuous visco-elastic layer (the uniform_string preset:
+    ASM2's Eq. 7 discretised), anchored at both ends. The layer's stiffness matrix is
+    k * integral(N N^T): the consistent-mass pattern with k in place of mu."""
+    from .fe_static import InitialConfiguration
+    if design.foundation is None:
+        raise DesignError(f"design '{design.name}' has neither droppers nor a foundation")
+    supports = design.span_length * np.arange(design.spans + 1)
+    x = _mesh(supports, mesh_size)
+    b = _Builder()
+    w, r = b.new(x.size, x), b.new(x.size, x)
+    cw = design.contact_wire
+    b.wire(x, cw.EI, cw.T, cw.mass_per_length, w, r)
+    for e, l in enumerate(np.diff(x)):
+        b.add([w[e], r[e], w[e + 1], r[e + 1]], beam_mass(l, design.foundation.stiffness), None)
+    b.fixed.update({int(w[0]), int(w[-1])})
+    K, M, new_index = b.matrices()
+    h = design.contact_wire_height
+    empty = np.zeros(0)
+    conf = InitialConfiguration(x=x, z_contact=np.full(x.size, h), slope_contact=np.zeros(x.size),
+                                z_messenger=np.full(x.size, np.nan), dropper_x=empty, dropper_length=empty,
+                                dropper_tension=empty, support_force=np.zeros(supports.size),
+                                support_x=supports, span_length=design.span_length,
+                                span_index=design.spans // 2)
+    return FEModel(design=design, config=conf, K=K, M=M, x_contact=x, contact_dof=new_index[w],
+                   contact_rot_dof=new_index[r], dropper_dofs=np.zeros((0, 2), dtype=int),
+                   dropper_k=empty)
 
 
 def vertical_stiffness(model: FEModel, x) -> np.ndarray:

@@ -54,3 +54,22 @@ def test_kz_of_the_seed_line_is_of_the_papers_order(seed_model):
     mean = np.trapezoid(kz, x) / seed_model.design.span_length
     assert 2538.7 * 0.85 < mean < 2538.7 * 1.15
     assert kz.min() > 2000 and kz.max() < 3500
+
+
+def test_uniform_string_against_the_closed_form():
+    """The uniform_string preset is ASM2's Eq. 7 discretised: k_z -> 2 sqrt(k T) (Eq. 31).
+
+    The error halves with the element (first order, measured +3.0 N/m at 0.25 m): the Hermite
+    elements keep the slope continuous at the loaded node, where the string's exact solution
+    has a kink. (The seed's contact wire, EI = 239 N m^2, smooths the kink over
+    sqrt(EI/T) = 0.09 m only, which is why its k_z converges slowly too.)"""
+    import catenary_model as cm
+    d = load_design("uniform_string")
+    exact = 2 * np.sqrt(d.foundation.stiffness * d.contact_wire.T)
+    err = [vertical_stiffness(assemble(d, mesh_size=h), [975.0])[0] - exact for h in (0.5, 0.25)]
+    assert 0 < err[1] < 2e-3 * exact
+    assert err[0] / err[1] == pytest.approx(2.0, rel=0.05)
+    from catenary_model.fe_harmonic import dominant_wavelength
+    m = assemble(d)
+    lam = dominant_wavelength(m, 2 * np.pi * 10.0)[0]
+    assert lam == pytest.approx(float(cm.wavelength_v0(2 * np.pi * 10.0, cm.SEED_ASM2)), rel=5e-3)
