@@ -143,11 +143,9 @@ class FEDynamics(TimeStepper):
         e = int(min(np.searchsorted(xc, x, side="right") - 1, xc.size - 2))
         l = xc[e + 1] - xc[e]
         N = _hermite((x - xc[e]) / l, l)
-        dofs = np.array([self.model.contact_dof[e], self._rot(e), self.model.contact_dof[e + 1], self._rot(e + 1)])
+        rl, rr = self.model.contact_rot_dof[e]
+        dofs = np.array([self.model.contact_dof[e], rl, self.model.contact_dof[e + 1], rr])
         return dofs, N
-
-    def _rot(self, node: int) -> int:
-        return self.model.contact_rot_dof[node]
 
     def _load(self, t: float, F) -> np.ndarray:
         f = np.zeros(self.model.n_dof)

@@ -33,8 +33,8 @@ def contact_field(model: FEModel, u: np.ndarray, x) -> np.ndarray:
     l = xc[e + 1] - xc[e]
     s = (x - xc[e]) / l
     N = np.stack([2 * s**3 - 3 * s**2 + 1, l * (s**3 - 2 * s**2 + s), -2 * s**3 + 3 * s**2, l * (s**3 - s**2)])
-    dofs = np.stack([model.contact_dof[e], model.contact_rot_dof[e], model.contact_dof[e + 1],
-                     model.contact_rot_dof[e + 1]])
+    dofs = np.stack([model.contact_dof[e], model.contact_rot_dof[e, 0], model.contact_dof[e + 1],
+                     model.contact_rot_dof[e, 1]])
     vals = np.where(dofs >= 0, u[np.maximum(dofs, 0)], 0.0)
     return np.sum(N * vals, axis=0)
 

@@ -37,7 +37,7 @@ class FEModel:
     M: sp.csr_matrix
     x_contact: np.ndarray  # contact-wire node positions [m]
     contact_dof: np.ndarray  # free-dof index of each contact-wire node's w (-1 if fixed)
-    contact_rot_dof: np.ndarray  # free-dof index of each contact-wire node's slope
+    contact_rot_dof: np.ndarray  # (n_elements, 2): free-dof index of each element's end slopes
     dropper_dofs: np.ndarray  # (n_droppers, 2): (contact dof, carrier dof), -1 if fixed
     dropper_k: np.ndarray  # axial stiffness of each dropper [N/m]
 
@@ -68,9 +68,19 @@ class _Builder:
         self.mv.append(np.zeros(nd * nd) if m is None else np.asarray(m, float).ravel())
 
     def wire(self, x, EI, T, mpl, w_dofs, r_dofs):
+        """Tensioned beam elements; returns each element's (left, right) slope dofs. Without
+        bending stiffness (a string) the slopes are released element by element: the exact
+        solution has a kink at every point load, which shared (C1) slopes cannot follow."""
+        n_el = x.size - 1
+        if EI == 0.0:
+            pairs = self.new(2 * n_el, np.repeat(x, 2)[1:-1]).reshape(n_el, 2)
+            self.fixed.update(int(r) for r in r_dofs)  # the shared slopes are not used
+        else:
+            pairs = np.column_stack([r_dofs[:-1], r_dofs[1:]])
         for e, l in enumerate(np.diff(x)):
-            d = [w_dofs[e], r_dofs[e], w_dofs[e + 1], r_dofs[e + 1]]
+            d = [w_dofs[e], pairs[e, 0], w_dofs[e + 1], pairs[e, 1]]
             self.add(d, beam_stiffness(l, EI, T), beam_mass(l, mpl))
+        return pairs
 
     def matrices(self):
         r, c = np.concatenate(self.rows), np.concatenate(self.cols)
@@ -100,7 +110,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
     xc = conf.x
     wc, rc = b.new(xc.size, xc), b.new(xc.size, xc)
     cw = design.contact_wire
-    b.wire(xc, cw.EI, cw.T, cw.mass_per_length, wc, rc)
+    rot_c = b.wire(xc, cw.EI, cw.T, cw.mass_per_length, wc, rc)
     nc = {round(v, 9): i for i, v in enumerate(xc)}
     b.fixed.update({int(wc[0]), int(wc[-1])})  # anchored at the first and last supports
     for s0 in supports[1:-1]:  # steady arms
@@ -157,7 +167,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
         dd[j] = (c_dof, t_dof)
     K, M, new_index = b.matrices()
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=xc, contact_dof=new_index[wc],
-                   contact_rot_dof=new_index[rc], dropper_dofs=new_index[dd], dropper_k=k_d)
+                   contact_rot_dof=new_index[rot_c], dropper_dofs=new_index[dd], dropper_k=k_d)
 
 
 def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel:
@@ -172,9 +182,9 @@ def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel
     b = _Builder()
     w, r = b.new(x.size, x), b.new(x.size, x)
     cw = design.contact_wire
-    b.wire(x, cw.EI, cw.T, cw.mass_per_length, w, r)
+    rot = b.wire(x, cw.EI, cw.T, cw.mass_per_length, w, r)
     for e, l in enumerate(np.diff(x)):
-        b.add([w[e], r[e], w[e + 1], r[e + 1]], beam_mass(l, design.foundation.stiffness), None)
+        b.add([w[e], rot[e, 0], w[e + 1], rot[e, 1]], beam_mass(l, design.foundation.stiffness), None)
     b.fixed.update({int(w[0]), int(w[-1])})
     K, M, new_index = b.matrices()
     h = design.contact_wire_height
@@ -185,7 +195,7 @@ def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel
                                 support_x=supports, span_length=design.span_length,
                                 span_index=design.spans // 2)
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=x, contact_dof=new_index[w],
-                   contact_rot_dof=new_index[r], dropper_dofs=np.zeros((0, 2), dtype=int),
+                   contact_rot_dof=new_index[rot], dropper_dofs=np.zeros((0, 2), dtype=int),
                    dropper_k=empty)
 
 

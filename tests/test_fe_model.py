@@ -36,14 +36,14 @@ def test_kz_symmetric_in_an_interior_span(seed_model):
 
 def test_kz_converges_with_the_mesh():
     """k_z at a support, the first dropper and mid-span for elements of 1, 0.5, 0.25 m:
-    successive differences shrink (observed ratio ~2.4, order ~1.3: lower than the Hermite
-    elements alone would give; to be explained with the dynamics), 0.5 % or less at 0.25 m."""
+    successive differences shrink by ~3.5 (order ~1.8; the contact wire's bending length,
+    sqrt(EI/T) = 0.09 m, is below the element size), 0.1 % or less at 0.25 m."""
     d = load_design("seed")
     a = 15 * d.span_length
     pts = a + np.array([0.0, 6.0, 32.5])
     k = [vertical_stiffness(assemble(d, mesh_size=h), pts) for h in (1.0, 0.5, 0.25)]
     d1, d2 = np.abs(k[1] - k[0]), np.abs(k[2] - k[1])
-    assert np.all(d2 < d1 / 2) and np.all(d2 / k[2] < 5e-3)
+    assert np.all(d2 < d1 / 3) and np.all(d2 / k[2] < 1e-3)
 
 
 def test_kz_of_the_seed_line_is_of_the_papers_order(seed_model):
@@ -57,18 +57,16 @@ def test_kz_of_the_seed_line_is_of_the_papers_order(seed_model):
 
 
 def test_uniform_string_against_the_closed_form():
-    """The uniform_string preset is ASM2's Eq. 7 discretised: k_z -> 2 sqrt(k T) (Eq. 31).
+    """The uniform_string preset is ASM2's Eq. 7 discretised: k_z = 2 sqrt(k T) (Eq. 31).
 
-    The error halves with the element (first order, measured +3.0 N/m at 0.25 m): the Hermite
-    elements keep the slope continuous at the loaded node, where the string's exact solution
-    has a kink. (The seed's contact wire, EI = 239 N m^2, smooths the kink over
-    sqrt(EI/T) = 0.09 m only, which is why its k_z converges slowly too.)"""
+    A string's elements release their end slopes (its exact solution has a kink under a point
+    load, which shared C1 slopes cannot follow: with them the error was first order, +3 N/m at
+    0.25 m); with released slopes the point stiffness is exact at any element size."""
     import catenary_model as cm
     d = load_design("uniform_string")
     exact = 2 * np.sqrt(d.foundation.stiffness * d.contact_wire.T)
-    err = [vertical_stiffness(assemble(d, mesh_size=h), [975.0])[0] - exact for h in (0.5, 0.25)]
-    assert 0 < err[1] < 2e-3 * exact
-    assert err[0] / err[1] == pytest.approx(2.0, rel=0.05)
+    for h in (1.0, 0.5, 0.25):
+        assert vertical_stiffness(assemble(d, mesh_size=h), [975.0])[0] == pytest.approx(exact, rel=1e-9)
     from catenary_model.fe_harmonic import dominant_wavelength
     m = assemble(d)
     lam = dominant_wavelength(m, 2 * np.pi * 10.0)[0]
