@@ -16,7 +16,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .design import CatenaryDesign, DesignError
-from .fe_static import InitialConfiguration, _mesh, beam_stiffness, initial_configuration
+from .fe_static import InitialConfiguration, _mesh, beam_stiffness, initial_configuration, stitch_spans
 
 __all__ = ["beam_mass", "FEModel", "assemble", "vertical_stiffness"]
 
@@ -135,11 +135,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
         carrier[j] = wm[nm[round(dpos[j], 9)]]
     # stitch wires: fixed at the support, their ends tied to the messenger
     if stitch is not None:
-        for s0 in supports:
-            near = np.flatnonzero(np.abs(dpos - s0) < stitch.length / 2)
-            if near.size == 0:
-                continue
-            a, e = max(0.0, s0 - stitch.length / 2), min(supports[-1], s0 + stitch.length / 2)
+        for s0, near, a, e in stitch_spans(design, supports, dpos):
             xs = _mesh(np.concatenate([[a, s0, e], dpos[near]]), mesh_size)
             ws, rs = b.new(xs.size, xs), b.new(xs.size, xs)
             ns = {round(v, 9): i for i, v in enumerate(xs)}

@@ -25,7 +25,8 @@ import scipy.sparse.linalg as spla
 from .design import G, CatenaryDesign, DesignError
 from .profile import HeightProfile
 
-__all__ = ["beam_stiffness", "beam_load", "TensionedBeam", "InitialConfiguration", "initial_configuration"]
+__all__ = ["beam_stiffness", "beam_load", "TensionedBeam", "InitialConfiguration", "initial_configuration",
+           "stitch_spans"]
 
 
 def beam_stiffness(l: float, EI: float, T: float) -> np.ndarray:
@@ -138,6 +139,20 @@ def _mesh(points: np.ndarray, h: float) -> np.ndarray:
     return np.concatenate(out)
 
 
+def stitch_spans(design: CatenaryDesign, supports: np.ndarray, dpos: np.ndarray):
+    """For every support with a stitch wire: (support x, indices of the droppers it carries,
+    its start x, its end x), the ends clipped to the line."""
+    st = design.stitch_wire
+    if st is None:
+        return []
+    out = []
+    for s0 in supports:
+        near = np.flatnonzero(np.abs(dpos - s0) < st.length / 2)
+        if near.size:
+            out.append((s0, near, max(0.0, s0 - st.length / 2), min(supports[-1], s0 + st.length / 2)))
+    return out
+
+
 def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.25) -> InitialConfiguration:
     """Solve the static initial configuration (see the module docstring) on a mesh of
     element length <= ``mesh_size`` [m]."""
@@ -180,11 +195,7 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.25) -> In
     m_loads: dict[int, float] = {}
     z_carrier = np.full(dpos.size, np.nan)
     if stitch is not None:
-        for s0 in supports:
-            near = np.flatnonzero(np.abs(dpos - s0) < stitch.length / 2)
-            if near.size == 0:
-                continue
-            a, b = max(0.0, s0 - stitch.length / 2), min(supports[-1], s0 + stitch.length / 2)
+        for s0, near, a, b in stitch_spans(design, supports, dpos):
             xs = _mesh(np.concatenate([[a, s0, b], dpos[near]]), mesh_size)
             sn = {round(v, 9): i for i, v in enumerate(xs)}
             sw = TensionedBeam(xs, 0.0, stitch.T, -stitch.mass_per_length * G)

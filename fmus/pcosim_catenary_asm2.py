@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
-from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, get_reals, hold_mode, pin_globals,
-                                register_table, restore, set_reals, snapshot)
+from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, get_reals, hold_mode,
+                                pin_globals, register_table)
 
 _TABLE = CATENARY_INTERFACE + [
     ("T", "parameter", "fixed", "N", "string tension", 31500.0),
@@ -61,7 +61,7 @@ def parse_harmonics(text: str) -> dict:
     return out
 
 
-class CatenaryASM2(Fmi2Slave):
+class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
     author = "pcosim"
@@ -84,9 +84,6 @@ class CatenaryASM2(Fmi2Slave):
         if self.model is None and self._in_init:
             self._build()
         return get_reals(self, vrs)
-
-    def set_real(self, vrs, values):
-        set_reals(self, vrs, values)
 
     def enter_initialization_mode(self):
         self._in_init = True
@@ -170,12 +167,6 @@ class CatenaryASM2(Fmi2Slave):
         self._extra_state["t"] = current_time + step_size
         self._publish(out)
         return True
-
-    def _get_fmu_state(self):
-        return snapshot(self, self.TABLE, self.model)
-
-    def _set_fmu_state(self, state):
-        restore(self, state, self.model)
 
 
 pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pythonfmu import Fmi2Slave
 
-from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, get_reals, hold_mode, pin_globals,
-                                register_table, restore, set_reals, snapshot)
+from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, hold_mode, pin_globals,
+                                register_table)
 
 _TABLE = CATENARY_INTERFACE + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
@@ -29,7 +29,7 @@ _TABLE = CATENARY_INTERFACE + [
 _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2", "uplift_max")}
 
 
-class CatenaryFE(Fmi2Slave):
+class CatenaryFE(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
     author = "pcosim"
@@ -97,17 +97,6 @@ class CatenaryFE(Fmi2Slave):
             raise
         return True
 
-    def get_real(self, vrs):
-        return get_reals(self, vrs)
-
-    def set_real(self, vrs, values):
-        set_reals(self, vrs, values)
-
-    def _get_fmu_state(self):
-        return snapshot(self, self.TABLE, self.model)
-
-    def _set_fmu_state(self, state):
-        restore(self, state, self.model)
 
 
 pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)

@@ -11,7 +11,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, St
 from pythonfmu.enums import Fmi2Status
 
 __all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
-           "pin_globals", "hold_mode", "get_reals", "set_reals", "CATENARY_INTERFACE"]
+           "pin_globals", "hold_mode", "get_reals", "set_reals", "CATENARY_INTERFACE", "StateAndRealIO"]
 
 _PINS: list = []
 
@@ -125,12 +125,29 @@ def restore(slave, state: dict, model) -> None:
     slave._extra_state = dict(state["extra"])
 
 
+class StateAndRealIO:
+    """Mixin for the pcosim FMU classes: Real I/O by value reference, and fmi2Get/SetFMUstate
+    covering the inputs, outputs and the model's whole internal state (``self.model``)."""
+
+    def get_real(self, vrs):
+        return get_reals(self, vrs)
+
+    def set_real(self, vrs, values):
+        set_reals(self, vrs, values)
+
+    def _get_fmu_state(self):
+        return snapshot(self, self.TABLE, self.model)
+
+    def _set_fmu_state(self, state):
+        restore(self, state, self.model)
+
+
 # --- a lumped pantograph of any number of masses --------------------------------------------------
 
 from pythonfmu import Fmi2Slave  # noqa: E402
 
 
-class LumpedPantographSlave(Fmi2Slave):
+class LumpedPantographSlave(StateAndRealIO, Fmi2Slave):
     """Base of the lumped-pantograph FMUs: input ``z_wire``; outputs ``F_contact``, ``z_head``.
 
     A subclass sets ``DEFAULTS`` (m, c, k tuples head first, k_h, F_static); its variables
@@ -215,12 +232,3 @@ class LumpedPantographSlave(Fmi2Slave):
             self.model.set_inputs((self.z_wire,))
             self._publish()
         return get_reals(self, vrs)
-
-    def set_real(self, vrs, values):
-        set_reals(self, vrs, values)
-
-    def _get_fmu_state(self):
-        return snapshot(self, self.TABLE, self.model)
-
-    def _set_fmu_state(self, state):
-        restore(self, state, self.model)
