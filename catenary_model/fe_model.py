@@ -4,7 +4,8 @@ Vertical motion of every wire as tensioned Euler-Bernoulli beams (Hermite cubics
 geometric stiffness, consistent mass), droppers as vertical bars between the contact wire
 and what carries them (messenger or stitch wire; tension-only in the dynamics), steady arms
 as a mass (and a spring) at the contact wire over every support, clamp masses lumped,
-messenger and stitch wires fixed at the supports, wires anchored at the first and last
+messenger and stitch wires fixed at the supports (or the messenger on a vertical spring
+there, the cantilever's flexibility, carrying the stitch wire's middle), wires anchored at the first and last
 supports. Stiffness and mass are assembled as COO triplets then converted once to CSR.
 """
 from __future__ import annotations
@@ -129,7 +130,14 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
     wm, rm = b.new(xm.size, xm), b.new(xm.size, xm)
     b.wire(xm, mw.EI, mw.T, mw.mass_per_length, wm, rm)
     nm = {round(v, 9): i for i, v in enumerate(xm)}
-    b.fixed.update(int(wm[nm[round(s0, 9)]]) for s0 in supports)
+    k_sup = design.messenger_support_stiffness
+    support_dof = {round(s0, 9): int(wm[nm[round(s0, 9)]]) for s0 in supports[1:-1]}
+    b.fixed.update(int(wm[nm[round(s0, 9)]]) for s0 in (supports[0], supports[-1]))  # anchored
+    if np.isinf(k_sup):  # rigid supports
+        b.fixed.update(support_dof.values())
+    else:  # the cantilever's vertical flexibility: a spring under the messenger, pre-loaded
+        for d in support_dof.values():  # so the static configuration is unchanged
+            b.add([d], [[k_sup]], None)
     carrier = np.full(dpos.size, -1)
     for j in np.flatnonzero(~carried):
         carrier[j] = wm[nm[round(dpos[j], 9)]]
@@ -146,7 +154,10 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
                     ws[i] = wm[nm[round(v, 9)]]
                 else:
                     b.fixed.add(int(ws[i]))
-            b.fixed.add(int(ws[ns[round(s0, 9)]]))
+            i0 = ns[round(s0, 9)]
+            b.fixed.add(int(ws[i0]))  # hung at the support: moves with the messenger there
+            if not np.isinf(k_sup) and round(s0, 9) in support_dof:
+                ws[i0] = support_dof[round(s0, 9)]
             b.wire(xs, 0.0, stitch.T, stitch.mass_per_length, ws, rs)
             for j in near:
                 carrier[j] = ws[ns[round(dpos[j], 9)]]

@@ -26,7 +26,7 @@ def test_seed_is_the_papers_line():
     assert m.mass_per_length == pytest.approx(9114 * 94.8e-6)
     assert d.droppers.EA == pytest.approx(1.1e11 * 10e-6)
     assert (d.damping.alpha, d.damping.beta) == (0.0125, 1e-4)
-    assert math.isinf(d.messenger_support_stiffness)
+    assert d.messenger_support_stiffness == 1.7e4 and d.stitch_wire.length == 23.0  # calibrated
 
 
 def test_uniform_string_is_asm2():

@@ -7,7 +7,7 @@ import scipy.sparse.linalg as spla
 
 from catenary_model.design import Damping, load_design
 from catenary_model.fe_dynamics import FEDynamics
-from catenary_model.fe_model import assemble
+from catenary_model.fe_model import assemble, vertical_stiffness
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_starts_in_static_equilibrium(small):
     for _ in range(200):  # the same force at the same place: nothing moves
         D.set_inputs([150.0])
         D.step(1e-3)
-    assert np.max(np.abs(D.vel)) < 1e-9 and D.outputs()[0] == pytest.approx(150.0 / 2447.2, rel=2e-3)
+    assert np.max(np.abs(D.vel)) < 1e-9 and D.outputs()[0] == pytest.approx(150.0 / vertical_stiffness(small, [x0])[0], rel=1e-9)
 
 
 def test_trapezoidal_rule_conserves_energy(small):

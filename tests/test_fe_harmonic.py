@@ -25,13 +25,13 @@ def seed_model():
 
 
 def test_wavelength_at_10hz_of_the_seed_line(seed_model):
-    """Paper, Fig. 10: 14.52 m from its FE model; target within 3 % (measured 14.80 m, +1.9 %)."""
+    """Paper, Fig. 10: 14.52 m from its FE model; target within 3 % (measured 14.475 m, -0.3 %)."""
     lam, _, _ = dominant_wavelength(seed_model, 2 * np.pi * 10.0)
     assert lam == pytest.approx(14.52, rel=0.03)
 
 
 def test_fitted_density_10_to_40_hz(seed_model):
-    """Paper, Table 1: mu = 1.4735 kg/m over 10-40 Hz; target within 3 % (measured 1.4998),
+    """Paper, Table 1: mu = 1.4735 kg/m over 10-40 Hz; target within 3 % (measured 1.5024, +2.0 %),
     with k from our own mean k_z (Eq. 32)."""
     a = seed_model.config.support_x[seed_model.config.span_index]
     xs = seed_model.x_contact[(seed_model.x_contact >= a) & (seed_model.x_contact <= a + 65.0)]

@@ -46,14 +46,15 @@ def test_kz_converges_with_the_mesh():
     assert np.all(d2 < d1 / 3) and np.all(d2 / k[2] < 1e-3)
 
 
-def test_kz_of_the_seed_line_is_of_the_papers_order(seed_model):
-    """Paper: mean 2538.7 N/m, 2200-2800 N/m along a span (Fig. 7). Before calibration of the
-    values the paper leaves out (issue 4, point 7), ours is within 15 % of the mean."""
+def test_kz_of_the_seed_line_meets_the_papers_figures(seed_model):
+    """Paper: mean 2538.7 N/m, about 2200-2800 N/m along a span (Fig. 7). Target (issue 4,
+    point 7): the mean within 2 %, the profile inside that band. Calibrated (seed.toml) to
+    mean 2513 N/m (-1.0 %) and 2209-2791 N/m; uncalibrated it was 2787 N/m, 2347-3306 N/m."""
     x, _ = _span_nodes(seed_model, 15)
     kz = vertical_stiffness(seed_model, x)
     mean = np.trapezoid(kz, x) / seed_model.design.span_length
-    assert 2538.7 * 0.85 < mean < 2538.7 * 1.15
-    assert kz.min() > 2000 and kz.max() < 3500
+    assert mean == pytest.approx(2538.7, rel=0.02)
+    assert kz.min() > 2200 and kz.max() < 2800
 
 
 def test_uniform_string_against_the_closed_form():
