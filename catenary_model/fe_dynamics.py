@@ -185,16 +185,28 @@ class FEDynamics(TimeStepper):
 
     # -- the step ---------------------------------------------------------------------------------
     def _step_impl(self, h: float) -> None:
+        self._check_step(h)
+        F_new = self._inputs
+        F_old = self._inputs if self.hold == "zoh" else self._prev_inputs  # held, or ramped
+        a = self.a_hht
+        f = (1 + a) * self._load(self.time + self.h, F_new) - a * self._load(self.time, F_old)
+        rhs = self._rhs(f)
+        u0 = self._lu.solve(rhs)
+        u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, rhs, s))
+        self._commit(u_new, slack)
+
+    def _check_step(self, h: float) -> None:
         if abs(h - self.h) > 1e-12 * self.h:
             raise ParameterError(f"the FE catenary was factorised for steps of {self.h:g} s (got {h:g} s)")
+
+    def _rhs(self, f: np.ndarray) -> np.ndarray:
+        """Right-hand side of the HHT step K_eff u_n+1 = rhs for the load term ``f`` (the
+        (1 + alpha) f_n+1 - alpha f_n of the external forces); keeps the Newmark predictors."""
         dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
         M, K = self.model.M, self.model.K
         u, v, acc = self.u, self.vel, self.acc
         ahat = (u + dt * v) / (b * dt**2) + (0.5 - b) / b * acc
         vhat = g / (b * dt) * (u + dt * v) + g * dt * (0.5 - b) / b * acc - v - dt * (1 - g) * acc
-        F_new = self._inputs
-        F_old = self._inputs if self.hold == "zoh" else self._prev_inputs  # held, or ramped
-        f = (1 + a) * self._load(self.time + dt, F_new) - a * self._load(self.time, F_old)
         rhs_m = ahat + (1 + a) * self.aR * vhat + a * self.aR * v
         old_k = a * self.bR * v + a * u  # the stiffness terms at t_n
         rhs = f + M @ rhs_m + K @ ((1 + a) * self.bR * vhat + old_k)
@@ -203,29 +215,44 @@ class FEDynamics(TimeStepper):
         if Sn.size:
             Bn = self._B[:, Sn]
             rhs -= Bn @ (self._dk[Sn] * (Bn.T @ old_k)) - a * (Bn @ self._T0[Sn])
-        u0 = self._lu.solve(rhs)
-        self._vhat = vhat
+        self._ahat, self._vhat = ahat, vhat
+        return rhs
+
+    def _settle_slack(self, solve):
+        """Iterate the set of slack droppers to consistency: ``solve(slack)`` gives u_n+1 with
+        that set slack; returns (u_n+1, slack)."""
         slack = self.slack.copy()
         seen = []
         for _ in range(self.max_slack_iterations):
-            u_new = self._with_slack(u0, rhs, slack)
+            u_new = solve(slack)
             T = self._T0 - self._dk * self._elongation(u_new)
             new_slack = T < -1e-9 * self._T0
             if np.array_equal(new_slack, slack):
-                break
+                return u_new, slack
             if any(np.array_equal(new_slack, s_) for s_ in seen):
                 # the active set cycles (a dropper on the edge of slackening): slacken the union
                 # of the cycle, which leaves no dropper in compression
                 slack = np.logical_or.reduce(seen + [new_slack])
-                u_new = self._with_slack(u0, rhs, slack)
-                break
+                return solve(slack), slack
             seen.append(slack)
             slack = new_slack
-        else:
-            raise StepError(f"the set of slack droppers does not settle at t = {self.time + dt:.6g} s")
-        a_new = u_new / (b * dt**2) - ahat
-        v_new = g / (b * dt) * u_new - vhat
-        self.u, self.vel, self.acc, self.slack = u_new, v_new, a_new, slack
+        raise StepError(f"the set of slack droppers does not settle at t = {self.time + self.h:.6g} s")
+
+    def _commit(self, u_new: np.ndarray, slack: np.ndarray) -> None:
+        dt, b, g = self.h, self.b_hht, self.g_hht
+        self.acc = u_new / (b * dt**2) - self._ahat
+        self.vel = g / (b * dt) * u_new - self._vhat
+        self.u, self.slack = u_new, slack
+
+    def _woodbury(self, z: np.ndarray, slack) -> np.ndarray:
+        """K_eff^-1 with the droppers in ``slack`` taken out, applied to a vector whose plain
+        K_eff^-1 image is ``z`` (the homogeneous part of :meth:`_with_slack`)."""
+        S = np.flatnonzero(slack)
+        if S.size == 0:
+            return z
+        Z, k, BS = self._Z[:, S], self._dk[S], self._B[:, S]
+        A = np.eye(S.size) - (self.c_k * k)[:, None] * (BS.T @ Z)
+        return z + Z @ np.linalg.solve(A, self.c_k * k * (BS.T @ z))
 
     def _with_slack(self, u0, rhs, slack):
         """Solve the step with the droppers in ``slack`` (at t_n+1) taken out: their stiffness
@@ -235,17 +262,10 @@ class FEDynamics(TimeStepper):
         S = np.flatnonzero(slack)
         if S.size == 0:
             return u0
-        ck = self.c_k
         a = self.a_hht
-        Z = self._Z[:, S]
-        k = self._dk[S]
-        BS = self._B[:, S]
-        u1 = u0 - Z @ ((1 + a) * (self._T0[S] + self.bR * k * (BS.T @ self._vhat)))
-        BtZ = BS.T @ Z
-        A = np.eye(S.size) - (ck * k)[:, None] * BtZ
-        Btu = BS.T @ u1
-        y = np.linalg.solve(A, ck * k * Btu)
-        return u1 + Z @ y
+        k, BS = self._dk[S], self._B[:, S]
+        u1 = u0 - self._Z[:, S] @ ((1 + a) * (self._T0[S] + self.bR * k * (BS.T @ self._vhat)))
+        return self._woodbury(u1, slack)
 
     def outputs(self) -> np.ndarray:
         return self.wire_displacement()
