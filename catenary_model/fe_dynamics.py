@@ -15,6 +15,7 @@ contact points.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from pantograph_model.stepping import StepError, TimeStepper
@@ -37,15 +38,40 @@ class _BandedSPD:
         ab = np.zeros((bw + 1, A.shape[0]))
         ab[A.row[low] - A.col[low], A.col[low]] += A.data[low]
         self.bw = bw
+        self.n = A.shape[0]
+        self._ab = ab
         self._cb = np.asfortranarray(cholesky_banded(ab, lower=True))
         from scipy.linalg.lapack import dpbtrs
         self._dpbtrs = dpbtrs
+        self._cholesky_banded = cholesky_banded
+        self._windows: dict = {}
 
     def solve(self, b):
         x, info = self._dpbtrs(self._cb, b, lower=1)
         if info != 0:
             raise StepError(f"banded solve failed (LAPACK info {info})")
         return x
+
+    def local_solve(self, b: np.ndarray, i0: int, i1: int) -> np.ndarray:
+        """The solve restricted to dofs [i0, i1) (b: the right-hand side there, zero outside;
+        the solution taken as zero outside): exact to the decay of A^-1 over the margin, which
+        for the HHT matrix is a few elements (the mass term dominates it; see
+        FEDynamics.window). The factors of the last few windows are kept."""
+        cb = self._windows.get((i0, i1))
+        if cb is None:
+            sub = self._ab[:, i0:i1].copy()
+            m = i1 - i0
+            for k in range(1, self.bw + 1):  # couplings to rows past the window
+                sub[k, max(m - k, 0):] = 0.0
+            cb = np.asfortranarray(self._cholesky_banded(sub, lower=True))
+            if len(self._windows) > 16:
+                self._windows.clear()
+            self._windows[(i0, i1)] = cb
+        x, info = self._dpbtrs(cb, b, lower=1)
+        if info != 0:
+            raise StepError(f"banded solve failed (LAPACK info {info})")
+        return x
+
 
 #: The paper's HHT constants (Appendix A).
 HHT_PAPER = {"alpha": -0.05, "beta": 0.2756, "gamma": 0.55}
@@ -80,7 +106,7 @@ class FEDynamics(TimeStepper):
         Contact forces [N] the line is in static equilibrium with at t = 0.
     """
 
-    _state_attrs = ("u", "vel", "acc", "slack")
+    _state_attrs = ("u", "_pred", "slack")
     _mutable_state = ()
 
     def __init__(self, model: FEModel, h: float = 1e-3, v: float = 0.0, x0: float = 0.0,
@@ -94,6 +120,7 @@ class FEDynamics(TimeStepper):
         self.h = require_positive("h", h)
         self.v, self.x0 = float(v), float(x0)
         self.offsets = np.asarray(offsets, dtype=float)
+        self._elem_cache: dict = {}
         c = {**HHT_PAPER, **(hht or {})}
         self.a_hht, self.b_hht, self.g_hht = c["alpha"], c["beta"], c["gamma"]
         if not -1 / 3 <= self.a_hht <= 0:
@@ -106,19 +133,26 @@ class FEDynamics(TimeStepper):
         self.c_m = 1 / (b * dt**2) + (1 + a) * g / (b * dt) * self.aR
         self.c_k = (1 + a) + (1 + a) * g / (b * dt) * self.bR
         self._lu = _BandedSPD(self.c_m * M + self.c_k * K)
-        # droppers: b_j = e_contact - e_carrier; K holds k_j b_j b_j^T; slack removes it
+        self._MK = sp.hstack([M, K], format="csr")  # [M K] @ [p; q] = M p + K q in one product
+        self._C = self._predictor_matrix()
+        self.window = self._probe_window()
+        # droppers: b_j = e_contact - e_carrier; K holds k_j b_j b_j^T; slack removes it.
+        # Their K_eff^-1 b_j are local like every K_eff^-1 column: kept as dense windows.
         dd = model.dropper_dofs
         self._dk = model.dropper_k
         self._T0 = model.config.dropper_tension
-        B = np.zeros((model.n_dof, dd.shape[0]))
-        for j, (ci, ti) in enumerate(dd):
-            if ci >= 0:
-                B[ci, j] += 1.0
-            if ti >= 0:
-                B[ti, j] -= 1.0
         self._dd = dd
-        self._Z = self._lu.solve(B)  # K_eff^-1 b_j for every dropper
-        self._B = B
+        self._Zloc = []
+        for ci, ti in dd:
+            d = np.array([v for v in (ci, ti) if v >= 0])
+            i0, i1 = self._window_range(model.dof_x[d].min(), model.dof_x[d].max())
+            col = np.zeros(i1 - i0)
+            if ci >= 0:
+                col[ci - i0] += 1.0
+            if ti >= 0:
+                col[ti - i0] -= 1.0
+            self._Zloc.append((i0, i1, self._lu.local_solve(col, i0, i1)))
+        self._base_cache = None
         # state: static equilibrium under the initial forces at the start positions
         F0 = np.zeros(n) if initial_forces is None else np.asarray(initial_forces, dtype=float)[:n]
         self._inputs = F0.copy()
@@ -126,8 +160,7 @@ class FEDynamics(TimeStepper):
         self._prev2_inputs = F0.copy()
         f = self._load(0.0, F0)
         self.u = spla.spsolve(K.tocsc(), f)
-        self.vel = np.zeros(model.n_dof)
-        self.acc = np.zeros(model.n_dof)
+        self._pred = self._predictors_at_rest(self.u)
         self.slack = np.zeros(dd.shape[0], dtype=bool)
         if np.any(self.dropper_tension() < 0):
             raise StepError("the initial forces put droppers in compression: start from a smaller force")
@@ -137,14 +170,23 @@ class FEDynamics(TimeStepper):
         return self.x0 + self.offsets + self.v * t
 
     def _element(self, x: float):
+        """(dofs, Hermite shape functions) of the contact-wire element under x; the last few
+        are cached (the retries of a step and the next step ask for the same points)."""
+        x = float(x)
+        hit = self._elem_cache.get(x)
+        if hit is not None:
+            return hit
         xc = self.model.x_contact
         if not xc[0] <= x <= xc[-1]:
             raise StepError(f"contact point at x = {x:.3f} m has left the line [{xc[0]:g}, {xc[-1]:g}] m")
         e = int(min(np.searchsorted(xc, x, side="right") - 1, xc.size - 2))
-        l = xc[e + 1] - xc[e]
-        N = _hermite((x - xc[e]) / l, l)
+        l = float(xc[e + 1] - xc[e])
+        N = _hermite((x - float(xc[e])) / l, l)
         rl, rr = self.model.contact_rot_dof[e]
         dofs = np.array([self.model.contact_dof[e], rl, self.model.contact_dof[e + 1], rr])
+        if len(self._elem_cache) > 8:
+            self._elem_cache.clear()
+        self._elem_cache[x] = (dofs, N)
         return dofs, N
 
     def _load(self, t: float, F) -> np.ndarray:
@@ -166,10 +208,6 @@ class FEDynamics(TimeStepper):
         return np.array(out)
 
     # -- droppers ---------------------------------------------------------------------------------
-    def _bt(self, vec: np.ndarray, j: int) -> float:
-        ci, ti = self._dd[j]
-        return (vec[ci] if ci >= 0 else 0.0) - (vec[ti] if ti >= 0 else 0.0)
-
     def _elongation(self, u: np.ndarray) -> np.ndarray:
         """b^T u for every dropper: contact-wire minus carrier displacement (> 0 shortens it)."""
         ci, ti = self._dd[:, 0], self._dd[:, 1]
@@ -186,36 +224,116 @@ class FEDynamics(TimeStepper):
     # -- the step ---------------------------------------------------------------------------------
     def _step_impl(self, h: float) -> None:
         self._check_step(h)
-        F_new = self._inputs
-        F_old = self._inputs if self.hold == "zoh" else self._prev_inputs  # held, or ramped
-        a = self.a_hht
-        f = (1 + a) * self._load(self.time + self.h, F_new) - a * self._load(self.time, F_old)
-        rhs = self._rhs(f)
-        u0 = self._lu.solve(rhs)
-        u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, rhs, s))
+        u_base, units = self._base()
+        u0 = u_base.copy()
+        for (i0, i1, z), F in zip(units, self._inputs):
+            u0[i0:i1] += F * z
+        u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, None, s))
         self._commit(u_new, slack)
+
+    def _base(self):
+        """The step's solution without the new contact forces, and its response to a unit force
+        at each contact point (local: K_eff^-1 of a point load decays within a few elements).
+        Cached for the state it was computed from: a co-simulation master that restores the
+        state and retries the step with other forces pays no further solve."""
+        c = self._base_cache
+        key = (self.u, self._pred, self.slack, self._prev_inputs, self._inputs if self.hold == "zoh" else None)
+        if c is not None and c[0] == self.time and all(a is b for a, b in zip(c[1], key)):
+            self._new_pred, self._vhat = c[3]
+            return c[2]
+        a = self.a_hht
+        t0, t1 = self.time, self.time + self.h
+        if self.hold == "zoh":  # F held over the step: it weighs both ends
+            f = np.zeros(self.model.n_dof)
+            old_w = -a
+        else:  # ramped: the old end is the previous input
+            f = -a * self._load(t0, self._prev_inputs)
+            old_w = 0.0
+        rhs = self._rhs(f)
+        u_base = self._lu.solve(rhs)
+        units = [self.unit_response(x1, x0, 1 + a, old_w) for x0, x1 in zip(self.positions(t0), self.positions(t1))]
+        self._base_cache = (self.time, key, (u_base, units), (self._new_pred, self._vhat))
+        return u_base, units
+
+    def unit_response(self, x1: float, x0: float, w1: float, w0: float):
+        """K_eff^-1 (w1 N(x1) + w0 N(x0)) on the dofs near x0, x1: (i0, i1, values)."""
+        i0, i1 = self._window_range(min(x0, x1), max(x0, x1))
+        g = np.zeros(i1 - i0)
+        for x, w in ((x1, w1), (x0, w0)):
+            if w != 0.0:
+                dofs, N = self._element(x)
+                ok = dofs >= 0
+                np.add.at(g, dofs[ok] - i0, w * N[ok])
+        return i0, i1, self._lu.local_solve(g, i0, i1)
+
+    def _window_range(self, xa: float, xb: float) -> tuple[int, int]:
+        dx = self.model.dof_x
+        return (int(np.searchsorted(dx, xa - self.window, side="left")),
+                int(np.searchsorted(dx, xb + self.window, side="right")))
+
+    def _probe_window(self) -> float:
+        """Half-width [m] beyond which K_eff^-1 of a point load on the contact wire is below
+        1e-16 of its peak, found from one full solve at mid-line, plus two elements."""
+        m = self.model
+        xc = m.x_contact
+        xm = xc[xc.size // 2]
+        f = np.zeros(m.n_dof)
+        d = m.contact_dof[xc.size // 2]
+        f[d] = 1.0
+        z = np.abs(self._lu.solve(f))
+        far = np.abs(m.dof_x - xm)[z > 1e-16 * z.max()].max()
+        return float(far + 2 * np.diff(xc).max())
 
     def _check_step(self, h: float) -> None:
         if abs(h - self.h) > 1e-12 * self.h:
             raise ParameterError(f"the FE catenary was factorised for steps of {self.h:g} s (got {h:g} s)")
 
+    # The state is u_n and the step's Newmark predictors (ahat_n, vhat_n), from which
+    #   a_n = u_n / (beta dt^2) - ahat_n,   v_n = gamma / (beta dt) u_n - vhat_n;
+    # the next step's predictors and the mass and stiffness parts of its right-hand side are
+    # one (4 x 3) combination of them (a single pass over the state) and one sparse product.
+    def _predictor_matrix(self) -> np.ndarray:
+        dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
+        aR, bR = self.aR, self.bR
+        # rows: ahat', vhat', mass part, stiffness part; columns: u, v, a
+        ah = np.array([1 / (b * dt**2), 1 / (b * dt), (0.5 - b) / b])
+        vh = np.array([g / (b * dt), g / b - 1, g * dt * (0.5 - b) / b - dt * (1 - g)])
+        rm = ah + (1 + a) * aR * vh + np.array([0.0, a * aR, 0.0])
+        rk = (1 + a) * bR * vh + np.array([a, a * bR, 0.0])
+        uva = np.array([[1.0, 0.0, 0.0], [g / (b * dt), 0.0, -1.0], [1 / (b * dt**2), -1.0, 0.0]])
+        return np.vstack([ah, vh, rm, rk]) @ uva  # on (u, ahat, vhat)
+
+    def _predictors_at_rest(self, u: np.ndarray) -> np.ndarray:
+        """(ahat, vhat) for which v = a = 0 at displacement u."""
+        return np.vstack([u / (self.b_hht * self.h**2), self.g_hht / (self.b_hht * self.h) * u])
+
+    @property
+    def vel(self) -> np.ndarray:
+        return self.g_hht / (self.b_hht * self.h) * self.u - self._pred[1]
+
+    @property
+    def acc(self) -> np.ndarray:
+        return self.u / (self.b_hht * self.h**2) - self._pred[0]
+
     def _rhs(self, f: np.ndarray) -> np.ndarray:
         """Right-hand side of the HHT step K_eff u_n+1 = rhs for the load term ``f`` (the
         (1 + alpha) f_n+1 - alpha f_n of the external forces); keeps the Newmark predictors."""
-        dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
-        M, K = self.model.M, self.model.K
-        u, v, acc = self.u, self.vel, self.acc
-        ahat = (u + dt * v) / (b * dt**2) + (0.5 - b) / b * acc
-        vhat = g / (b * dt) * (u + dt * v) + g * dt * (0.5 - b) / b * acc - v - dt * (1 - g) * acc
-        rhs_m = ahat + (1 + a) * self.aR * vhat + a * self.aR * v
-        old_k = a * self.bR * v + a * u  # the stiffness terms at t_n
-        rhs = f + M @ rhs_m + K @ ((1 + a) * self.bR * vhat + old_k)
+        n = self.model.n_dof
+        X = np.empty((3, n))
+        X[0] = self.u
+        X[1:] = self._pred
+        P = self._C @ X  # ahat', vhat', mass part, stiffness part
+        rhs = f + self._MK @ P[2:].reshape(-1)
         # droppers slack at t_n: no stiffness and no static tension in the t_n terms
         Sn = np.flatnonzero(self.slack)
         if Sn.size:
-            Bn = self._B[:, Sn]
-            rhs -= Bn @ (self._dk[Sn] * (Bn.T @ old_k)) - a * (Bn @ self._T0[Sn])
-        self._ahat, self._vhat = ahat, vhat
+            a = self.a_hht
+            Bt_u = self._bt(self.u, Sn)
+            Bt_v = self.g_hht / (self.b_hht * self.h) * Bt_u - self._bt(self._pred[1], Sn)
+            old_k = a * self.bR * Bt_v + a * Bt_u  # the stiffness terms at t_n, at the droppers
+            self._b_add(rhs, Sn, -(self._dk[Sn] * old_k - a * self._T0[Sn]))
+        self._new_pred = P[:2]
+        self._vhat = P[1]
         return rhs
 
     def _settle_slack(self, solve):
@@ -239,10 +357,7 @@ class FEDynamics(TimeStepper):
         raise StepError(f"the set of slack droppers does not settle at t = {self.time + self.h:.6g} s")
 
     def _commit(self, u_new: np.ndarray, slack: np.ndarray) -> None:
-        dt, b, g = self.h, self.b_hht, self.g_hht
-        self.acc = u_new / (b * dt**2) - self._ahat
-        self.vel = g / (b * dt) * u_new - self._vhat
-        self.u, self.slack = u_new, slack
+        self.u, self._pred, self.slack = u_new, self._new_pred, slack
 
     def _woodbury(self, z: np.ndarray, slack) -> np.ndarray:
         """K_eff^-1 with the droppers in ``slack`` taken out, applied to a vector whose plain
@@ -250,29 +365,66 @@ class FEDynamics(TimeStepper):
         S = np.flatnonzero(slack)
         if S.size == 0:
             return z
-        Z, k, BS = self._Z[:, S], self._dk[S], self._B[:, S]
-        A = np.eye(S.size) - (self.c_k * k)[:, None] * (BS.T @ Z)
-        return z + Z @ np.linalg.solve(A, self.c_k * k * (BS.T @ z))
+        k = self._dk[S]
+        BtZ = np.array([[self._bt_local(i, j) for j in S] for i in S])  # b_i^T K_eff^-1 b_j
+        A = np.eye(S.size) - (self.c_k * k)[:, None] * BtZ
+        return self._z_add(z, S, np.linalg.solve(A, self.c_k * k * self._bt(z, S)))
 
     def _with_slack(self, u0, rhs, slack):
         """Solve the step with the droppers in ``slack`` (at t_n+1) taken out: their stiffness
-        leaves K_eff (Woodbury on the precomputed columns K_eff^-1 b_j), and so do their
+        leaves K_eff (Woodbury on the precomputed local columns K_eff^-1 b_j), and so do their
         stiffness-proportional damping on the predictor and their static tension (which pulled
         the contact wire up and the carrier down), both with the HHT weight (1 + alpha)."""
         S = np.flatnonzero(slack)
         if S.size == 0:
             return u0
         a = self.a_hht
-        k, BS = self._dk[S], self._B[:, S]
-        u1 = u0 - self._Z[:, S] @ ((1 + a) * (self._T0[S] + self.bR * k * (BS.T @ self._vhat)))
+        k = self._dk[S]
+        u1 = self._z_add(u0, S, -(1 + a) * (self._T0[S] + self.bR * k * self._bt(self._vhat, S)))
         return self._woodbury(u1, slack)
+
+    # b_j and K_eff^-1 b_j of the droppers, by index (b_j = e_contact - e_carrier; -1: fixed)
+    def _bt(self, vec: np.ndarray, S) -> np.ndarray:
+        """b_j^T vec for the droppers S."""
+        ci, ti = self._dd[S, 0], self._dd[S, 1]
+        return np.where(ci >= 0, vec[np.maximum(ci, 0)], 0.0) - np.where(ti >= 0, vec[np.maximum(ti, 0)], 0.0)
+
+    def _b_add(self, out: np.ndarray, S, vals) -> None:
+        """out += sum_j vals_j b_j, in place."""
+        for j, v in zip(S, vals):
+            ci, ti = self._dd[j]
+            if ci >= 0:
+                out[ci] += v
+            if ti >= 0:
+                out[ti] -= v
+
+    def _bt_local(self, i: int, j: int) -> float:
+        """b_i^T K_eff^-1 b_j from the stored window of column j."""
+        i0, i1, z = self._Zloc[j]
+        return sum(sgn * float(z[d - i0]) for d, sgn in ((self._dd[i, 0], 1.0), (self._dd[i, 1], -1.0))
+                   if d >= 0 and i0 <= d < i1)
+
+    def _z_add(self, vec: np.ndarray, S, coef) -> np.ndarray:
+        """vec + sum_j coef_j K_eff^-1 b_j (a new array)."""
+        out = vec.copy()
+        for j, c in zip(S, coef):
+            i0, i1, z = self._Zloc[j]
+            out[i0:i1] += c * z
+        return out
 
     def outputs(self) -> np.ndarray:
         return self.wire_displacement()
 
     def support_uplift(self) -> np.ndarray:
         """Current vertical displacement of the contact wire at every support [m]."""
-        xc = self.model.x_contact
-        idx = np.searchsorted(xc, self.model.config.support_x)
-        dofs = self.model.contact_dof[np.clip(idx, 0, xc.size - 1)]
-        return np.where(dofs >= 0, self.u[np.maximum(dofs, 0)], 0.0)
+        d = self._support_dofs
+        return np.where(d >= 0, self.u[np.maximum(d, 0)], 0.0)
+
+    @property
+    def _support_dofs(self) -> np.ndarray:
+        d = self.__dict__.get("_sdofs")
+        if d is None:
+            xc = self.model.x_contact
+            idx = np.searchsorted(xc, self.model.config.support_x)
+            d = self._sdofs = self.model.contact_dof[np.clip(idx, 0, xc.size - 1)]
+        return d

@@ -41,6 +41,7 @@ class FEModel:
     contact_rot_dof: np.ndarray  # (n_elements, 2): free-dof index of each element's end slopes
     dropper_dofs: np.ndarray  # (n_droppers, 2): (contact dof, carrier dof), -1 if fixed
     dropper_k: np.ndarray  # axial stiffness of each dropper [N/m]
+    dof_x: np.ndarray  # position along the line of every free dof [m], non-decreasing
 
     @property
     def n_dof(self) -> int:
@@ -68,11 +69,22 @@ class _Builder:
         self.kv.append(np.zeros(nd * nd) if k is None else np.asarray(k, float).ravel())
         self.mv.append(np.zeros(nd * nd) if m is None else np.asarray(m, float).ravel())
 
-    def wire(self, x, EI, T, mpl, w_dofs, r_dofs):
+    def wire(self, x, EI, T, mpl, w_dofs, r_dofs, linear=False):
         """Tensioned beam elements; returns each element's (left, right) slope dofs. Without
         bending stiffness (a string) the slopes are released element by element: the exact
-        solution has a kink at every point load, which shared (C1) slopes cannot follow."""
+        solution has a kink at every point load, which shared (C1) slopes cannot follow.
+        ``linear``: a string as 2-node elements (tension T / l, consistent mass m l / 6
+        [[2, 1], [1, 2]]): exact for point loads at the nodes with one dof per node, which keeps
+        the band of the assembled matrices narrow; returns None (no slopes)."""
         n_el = x.size - 1
+        if linear:
+            if EI != 0.0:
+                raise DesignError("linear elements are for strings (EI = 0)")
+            self.fixed.update(int(r) for r in r_dofs)
+            for e, l in enumerate(np.diff(x)):
+                self.add([w_dofs[e], w_dofs[e + 1]], T / l * np.array([[1.0, -1.0], [-1.0, 1.0]]),
+                         mpl * l / 6 * np.array([[2.0, 1.0], [1.0, 2.0]]))
+            return None
         if EI == 0.0:
             pairs = self.new(2 * n_el, np.repeat(x, 2)[1:-1]).reshape(n_el, 2)
             self.fixed.update(int(r) for r in r_dofs)  # the shared slopes are not used
@@ -93,6 +105,7 @@ class _Builder:
         keep = keep[np.argsort(xd[keep], kind="stable")]
         new_index = -np.ones(self.n, dtype=int)
         new_index[keep] = np.arange(keep.size)
+        self.dof_x = xd[keep]
         return K[keep][:, keep].tocsr(), M[keep][:, keep].tocsr(), new_index
 
 
@@ -158,7 +171,7 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
             b.fixed.add(int(ws[i0]))  # hung at the support: moves with the messenger there
             if not np.isinf(k_sup) and round(s0, 9) in support_dof:
                 ws[i0] = support_dof[round(s0, 9)]
-            b.wire(xs, 0.0, stitch.T, stitch.mass_per_length, ws, rs)
+            b.wire(xs, 0.0, stitch.T, stitch.mass_per_length, ws, rs, linear=True)
             for j in near:
                 carrier[j] = ws[ns[round(dpos[j], 9)]]
     # droppers: vertical bars, k = EA / l (or the given stiffness); masses lumped at the ends
@@ -174,7 +187,8 @@ def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
         dd[j] = (c_dof, t_dof)
     K, M, new_index = b.matrices()
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=xc, contact_dof=new_index[wc],
-                   contact_rot_dof=new_index[rot_c], dropper_dofs=new_index[dd], dropper_k=k_d)
+                   contact_rot_dof=new_index[rot_c], dropper_dofs=new_index[dd], dropper_k=k_d,
+                   dof_x=b.dof_x)
 
 
 def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel:
@@ -203,7 +217,7 @@ def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel
                                 span_index=design.spans // 2)
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=x, contact_dof=new_index[w],
                    contact_rot_dof=new_index[rot], dropper_dofs=np.zeros((0, 2), dtype=int),
-                   dropper_k=empty)
+                   dropper_k=empty, dof_x=b.dof_x)
 
 
 def vertical_stiffness(model: FEModel, x) -> np.ndarray:

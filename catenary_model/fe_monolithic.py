@@ -11,8 +11,8 @@ are advanced together by the same HHT-alpha step, so nothing lags: the step solv
     K_eff,p y_i = rhs_p,i - (1 + alpha) (F_i - F_s) e_head  (pantograph i, from its static state)
 
 with F_i from the contact law at t_n+1. Both are linear in F, so with one banded solve for
-the catenary's right-hand side and one for each contact load vector (in one LAPACK call),
-the contact forces come from a (n_p x n_p) system; the contact set (loss) and the slack
+the catenary's right-hand side and a local one for each contact load vector, the contact
+forces come from a (n_p x n_p) system; the contact set (loss) and the slack
 droppers (Woodbury, as in :class:`FEDynamics`) are iterated to consistency inside the step.
 """
 from __future__ import annotations
@@ -86,13 +86,11 @@ class FEMonolithic(TimeStepper):
         t0, t1 = self.time, self.time + dt
         # catenary: the t_n part of the contact loads, and a unit load at each contact point
         rhs = c._rhs(-a * c._load(t0, self._F))
-        cols = [rhs]
-        for i in range(self.n_p):
-            unit = np.zeros(self.n_p)
-            unit[i] = 1.0 + a
-            cols.append(c._load(t1, unit))
-        sol = c._lu.solve(np.column_stack(cols))
-        u_a0, Zc = sol[:, 0], sol[:, 1:]
+        u_a0 = c._lu.solve(rhs)
+        Zc = np.zeros((c.model.n_dof, self.n_p))  # K_eff^-1 of (1 + alpha) N_i: local
+        for i, (xa, xb) in enumerate(zip(self.positions(t0), self.positions(t1))):
+            i0, i1, z = c.unit_response(xb, xa, 1 + a, 0.0)
+            Zc[i0:i1, i] = z
         # pantographs: HHT predictors; the head force -(F - F_s) enters as (1+a) at t_n+1, -a at t_n
         P = self.pan
         y, yv, ya = self._y, self._yv, self._ya

@@ -113,6 +113,8 @@ class InitialConfiguration:
     def contact_height(self, xq) -> np.ndarray:
         """Contact-wire height at positions xq [m]: the elements' own cubic (Hermite) shapes."""
         xq = np.asarray(xq, dtype=float)
+        if xq.size <= 2:  # the contact points of a time step: scalar arithmetic is faster
+            return np.array([self._height_at(float(v)) for v in xq.ravel()]).reshape(xq.shape)
         e = np.clip(np.searchsorted(self.x, xq, side="right") - 1, 0, self.x.size - 2)
         l = self.x[e + 1] - self.x[e]
         s = (xq - self.x[e]) / l
@@ -120,6 +122,16 @@ class InitialConfiguration:
         h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
         return (h00 * self.z_contact[e] + h10 * l * self.slope_contact[e]
                 + h01 * self.z_contact[e + 1] + h11 * l * self.slope_contact[e + 1])
+
+    def _height_at(self, x: float) -> float:
+        x_ = self.x
+        e = min(max(int(np.searchsorted(x_, x, side="right")) - 1, 0), x_.size - 2)
+        x0, x1 = float(x_[e]), float(x_[e + 1])
+        l = x1 - x0
+        s = (x - x0) / l
+        s2, s3 = s * s, s * s * s
+        return ((2 * s3 - 3 * s2 + 1) * float(self.z_contact[e]) + (s3 - 2 * s2 + s) * l * float(self.slope_contact[e])
+                + (-2 * s3 + 3 * s2) * float(self.z_contact[e + 1]) + (s3 - s2) * l * float(self.slope_contact[e + 1]))
 
     def z0_profile(self, samples: int = 1040) -> HeightProfile:
         """z0(x) over the middle span on ``samples`` uniform points from its start (endpoint

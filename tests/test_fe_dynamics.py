@@ -80,3 +80,71 @@ def test_a_moving_load_runs_along_the_wire(small):
         w.append(D.step(1e-3)[0])
     assert D.positions(D.time)[0] == pytest.approx(20.0 + v * 1.5)
     assert 0.02 < np.mean(w) < 0.12 and np.all(np.isfinite(w))
+
+
+def _reference_hht_with_slack(model, x0, F0, F1, n_steps, h=1e-3, hht=None):
+    """Independent plain implementation: HHT-alpha in (u, v, a) form, the slack droppers'
+    stiffness, damping and static tension taken out of freshly assembled sparse matrices, a
+    direct sparse solve per trial active set (no Woodbury, no local windows, no caching)."""
+    import scipy.sparse as sp
+    from catenary_model.fe_dynamics import HHT_PAPER
+    c = {**HHT_PAPER, **(hht or {})}
+    al, be, ga = c["alpha"], c["beta"], c["gamma"]
+    M, K = model.M.tocsc(), model.K.tocsc()
+    aR, bR = model.design.damping.alpha, model.design.damping.beta
+    n = model.n_dof
+    D = FEDynamics(model, h=h, x0=x0, initial_forces=[F0])  # only for its load vector and u(0)
+    f = D._load(0.0, [F1])
+    dd, k, T0 = model.dropper_dofs, model.dropper_k, model.config.dropper_tension
+    B = sp.lil_matrix((n, dd.shape[0]))
+    for j, (ci, ti) in enumerate(dd):
+        if ci >= 0:
+            B[ci, j] = 1.0
+        if ti >= 0:
+            B[ti, j] = -1.0
+    B = B.tocsc()
+
+    def internal(u, v, S):  # C v + K u with the slack droppers' part replaced by their lost T0
+        Ks = K - B[:, S] @ sp.diags(k[S]) @ B[:, S].T
+        return aR * (M @ v) + bR * (Ks @ v) + Ks @ u + B[:, S] @ T0[S], Ks
+
+    u, v, a = D.u.copy(), np.zeros(n), np.zeros(n)
+    S = np.zeros(dd.shape[0], dtype=bool)
+    f_old = D._load(0.0, [F0])
+    for _ in range(n_steps):
+        ahat = (u + h * v) / (be * h**2) + (0.5 - be) / be * a
+        vhat = ga / (be * h) * (u + h * v) + ga * h * (0.5 - be) / be * a - v - h * (1 - ga) * a
+        g_old, _ = internal(u, v, np.flatnonzero(S))
+        S_new = S.copy()
+        for _ in range(20):
+            idx = np.flatnonzero(S_new)
+            Ks = K - B[:, idx] @ sp.diags(k[idx]) @ B[:, idx].T
+            Cs = aR * M + bR * Ks
+            A = M / (be * h**2) + (1 + al) * (ga / (be * h) * Cs + Ks)
+            rhs = ((1 + al) * f - al * f_old + M @ ahat + (1 + al) * (Cs @ vhat)
+                   - (1 + al) * (B[:, idx] @ T0[idx]) + al * g_old)
+            u_new = sp.linalg.spsolve(A.tocsc(), rhs)
+            T = T0 - k * (B.T @ u_new)
+            nxt = T < -1e-9 * T0
+            if np.array_equal(nxt, S_new):
+                break
+            S_new = nxt
+        a_new = u_new / (be * h**2) - ahat
+        v = ga / (be * h) * u_new - vhat
+        u, a, S, f_old = u_new, a_new, S_new, f
+    return u, S
+
+
+def test_slack_droppers_match_a_plain_direct_implementation():
+    """The Woodbury/local-window step with slackening droppers against the plain implementation
+    above (700 N push from 100 N: droppers go slack and come back); agreement to 1e-9 of the
+    displacement (measured 5e-12, after 150 steps with 3 droppers slack)."""
+    model = assemble(replace(load_design("seed"), spans=3), mesh_size=0.5)
+    D = FEDynamics(model, x0=97.5, initial_forces=[100.0])
+    n = 150
+    for _ in range(n):
+        D.set_inputs([700.0])
+        D.step(1e-3)
+    u_ref, S_ref = _reference_hht_with_slack(model, 97.5, 100.0, 700.0, n)
+    assert S_ref.any() and np.array_equal(D.slack, S_ref)
+    assert np.abs(D.u - u_ref).max() < 1e-9 * np.abs(u_ref).max()
