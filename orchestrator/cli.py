@@ -329,6 +329,27 @@ def _cmd_analytic_demo(a) -> int:
     return 0
 
 
+def _cmd_paper(a) -> int:
+    from .paper import MESH_SIZE_RANGE, write_paper
+
+    lo, hi = MESH_SIZE_RANGE
+    if not np.isfinite(a.mesh_size) or not lo < a.mesh_size <= hi:
+        raise cm.ParameterError(f"--mesh-size must be in ({lo:g}, {hi:g}] m (got {a.mesh_size:g})")
+    out = _out_dir(a.out)
+    s = write_paper(out, parts=("static",), mesh_size=a.mesh_size, progress=not a.no_progress)["static"]
+    print(f"paper, static part (seed line, mesh {a.mesh_size:g} m, {s['timings']['total_s']:.1f} s): "
+          f"{', '.join(s['figures'] + s['files'])}, paper.json in {out}/")
+
+    def fmt(v) -> str:
+        return "-" if v is None else ", ".join(map(str, v)) if isinstance(v, list) else f"{v:.5g}"
+
+    print(f"  {'quantity':<30} {'ours':>10} {'paper':>10}  {'target':<24} ok")
+    for c in s["checks"]:
+        ok = "-" if c["pass"] is None else "yes" if c["pass"] else "NO"
+        print(f"  {c['quantity']:<30} {fmt(c['ours']):>10} {fmt(c['paper']):>10}  {c['target']:<24} {ok}")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """Usage errors as one line (with where to look for help) and exit status 2."""
 
@@ -395,6 +416,14 @@ def build_parser() -> argparse.ArgumentParser:
     ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
     ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
     ad.set_defaults(func=_cmd_analytic_demo)
+
+    pap = sub.add_parser("paper", help="the seed paper's FE figures (static part: Figs. 7, 8, 10-13, "
+                                       "Table 1) beside ASM2, PNG and paper.json")
+    pap.add_argument("--out", required=True, help="output folder")
+    pap.add_argument("--mesh-size", type=float, default=0.25, metavar="M",
+                     help="FE element length [m], in (0, 5] (default 0.25)")
+    pap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pap.set_defaults(func=_cmd_paper)
     return parser
 
 
