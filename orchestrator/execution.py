@@ -164,6 +164,11 @@ class GaussSeidel:
         return 1
 
 
+#: relative change of a torn input that counts as converged whatever its change over the
+#: step: some thousand ulps, the rounding level of an FE model's solve
+ROUNDING_FLOOR = 1e-12
+
+
 class Iterative:
     """Strong coupling: repeat each step from saved states until the coupling is consistent.
 
@@ -175,7 +180,9 @@ class Iterative:
     value and the two before it (2, unless the scenario sets it); others get the mean of the
     start and end values.
     Converged when every torn input changes by less than ``tolerance`` times its change over
-    the step, or after ``max_iterations`` (counted in the summary).
+    the step, or by less than ROUNDING_FLOOR of its value (where the input barely changes
+    over the step, e.g. at a turning point of the force, the first test would ask for less
+    than the FMUs' rounding), or after ``max_iterations`` (counted in the summary).
     """
 
     name = "iterative"
@@ -244,7 +251,7 @@ class Iterative:
                 r = [a - b for a, b in zip(new, U)]
                 res = 0.0
                 for ri, a, b in zip(r, new, u0):
-                    q = abs(ri) / max(abs(a - b), 1e-14 * abs(a) + 1e-300)
+                    q = abs(ri) / max(abs(a - b), ROUNDING_FLOOR / self.tol * abs(a) + 1e-300)
                     if q > res:
                         res = q
                 if res <= self.tol or it >= self.max_it:
