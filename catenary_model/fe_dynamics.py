@@ -215,10 +215,18 @@ class FEDynamics(TimeStepper):
         ut = np.where(ti >= 0, u[np.maximum(ti, 0)], 0.0)
         return uc - ut
 
-    def dropper_tension(self, u: np.ndarray | None = None, slack=None) -> np.ndarray:
-        """Tension of every dropper [N] (0 when slack)."""
-        u = self.u if u is None else u
-        T = self._T0 - self._dk * self._elongation(u)
+    def dropper_tension(self, u: np.ndarray | None = None, v: np.ndarray | None = None, slack=None) -> np.ndarray:
+        """Force in every dropper [N], > 0 pulling (0 when slack): its static tension, less
+        k times its shortening, less its share of the stiffness-proportional damping
+        (beta_R k times the shortening rate): what a rope cannot turn into a push."""
+        if u is None and v is None:  # the state: v = c_v u - vhat, by index
+            e = self._elongation(self.u)
+            e_v = self.g_hht / (self.b_hht * self.h) * e - self._elongation(self._pred[1])
+        else:
+            u = self.u if u is None else u
+            e = self._elongation(u)
+            e_v = self._elongation(self.vel if v is None else v)
+        T = self._T0 - self._dk * (e + self.bR * e_v)
         return np.where(self.slack if slack is None else slack, 0.0, T)
 
     # -- the step ---------------------------------------------------------------------------------
@@ -337,22 +345,36 @@ class FEDynamics(TimeStepper):
         return rhs
 
     def _settle_slack(self, solve):
-        """Iterate the set of slack droppers to consistency: ``solve(slack)`` gives u_n+1 with
-        that set slack; returns (u_n+1, slack)."""
+        """The set of slack droppers at t_n+1, consistent: every taut dropper pulling and every
+        slack one such that it would push if it were attached. The force is the one the slack
+        step removes (elastic and stiffness-proportional damping, see dropper_tension), so
+        the criterion and the force law agree.
+        ``solve(slack)`` gives u_n+1 with that set slack; returns (u_n+1, slack).
+
+        A tension-only dropper is a convex one-sided spring, so this linear complementarity
+        problem has one solution. All violations are flipped at once first (one or two trials
+        in practice); should that cycle, Murty's least-index rule (flip only the first
+        violation) is used, which cannot cycle on such a problem."""
         slack = self.slack.copy()
         seen = []
-        for _ in range(self.max_slack_iterations):
+        murty = False
+        c_v = self.g_hht / (self.b_hht * self.h)  # v_n+1 = c_v u_n+1 - vhat
+        e_vhat = self._elongation(self._vhat)
+        for _ in range(self.max_slack_iterations + 4 * slack.size):
             u_new = solve(slack)
-            T = self._T0 - self._dk * self._elongation(u_new)
+            e = self._elongation(u_new)
+            T = self._T0 - self._dk * (e + self.bR * (c_v * e - e_vhat))  # elastic + damping
             new_slack = T < -1e-9 * self._T0
-            if np.array_equal(new_slack, slack):
+            wrong = np.flatnonzero(new_slack != slack)
+            if wrong.size == 0:
                 return u_new, slack
-            if any(np.array_equal(new_slack, s_) for s_ in seen):
-                # the active set cycles (a dropper on the edge of slackening): slacken the union
-                # of the cycle, which leaves no dropper in compression
-                slack = np.logical_or.reduce(seen + [new_slack])
-                return solve(slack), slack
-            seen.append(slack)
+            if not murty and any(np.array_equal(new_slack, s_) for s_ in seen):
+                murty = True
+            if murty:
+                new_slack = slack.copy()
+                new_slack[wrong[0]] = not slack[wrong[0]]
+            else:
+                seen.append(slack)
             slack = new_slack
         raise StepError(f"the set of slack droppers does not settle at t = {self.time + self.h:.6g} s")
 

@@ -19,7 +19,13 @@ import scipy.sparse.linalg as spla
 from .design import CatenaryDesign, DesignError
 from .fe_static import InitialConfiguration, _mesh, beam_stiffness, initial_configuration, stitch_spans
 
-__all__ = ["beam_mass", "FEModel", "assemble", "vertical_stiffness"]
+__all__ = ["beam_mass", "FEModel", "assemble", "vertical_stiffness", "DEFAULT_MESH_SIZE"]
+
+#: Default largest element length [m]. Chosen by convergence on the seed line (10 spans,
+#: monolithic solver, 1 ms): the 20 Hz low-passed contact-force sigma at 0.5 m is within
+#: 0.07 % of its value at 0.125 m at 250, 300 and 350 km/h (1.0 m: within 0.7 %); mean k_z
+#: within 0.2 % (tests/test_fe_verification.py, benchmarks/fe_speed.py).
+DEFAULT_MESH_SIZE = 0.5
 
 
 def beam_mass(l: float, m: float) -> np.ndarray:
@@ -109,7 +115,7 @@ class _Builder:
         return K[keep][:, keep].tocsr(), M[keep][:, keep].tocsr(), new_index
 
 
-def assemble(design: CatenaryDesign, mesh_size: float = 0.25,
+def assemble(design: CatenaryDesign, mesh_size: float = DEFAULT_MESH_SIZE,
              config: InitialConfiguration | None = None) -> FEModel:
     """Build K and M of the design about its initial configuration (element length <= mesh_size)."""
     if design.messenger is None:

@@ -165,7 +165,7 @@ def stitch_spans(design: CatenaryDesign, supports: np.ndarray, dpos: np.ndarray)
     return out
 
 
-def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.25) -> InitialConfiguration:
+def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.5) -> InitialConfiguration:
     """Solve the static initial configuration (see the module docstring) on a mesh of
     element length <= ``mesh_size`` [m]."""
     if design.messenger is None or design.droppers is None:

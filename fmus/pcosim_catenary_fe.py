@@ -2,13 +2,16 @@
 
 Same interface as `CatenaryASM2` (inputs ``F_contact_1``, ``F_contact_2``; outputs
 ``z_wire_1``, ``z_wire_2``, ``x_1``, ``x_2``, ``w_1``, ``w_2``) plus ``uplift_max``, the
-largest steady-arm uplift at the moment. The design is a preset (seed, en50318_2002) or a
+largest steady-arm uplift at the moment, ``uplift_1`` and ``uplift_2`` (at the steady arm
+nearest each contact point: their maxima over a run are each pantograph's maximum uplift),
+``dropper_force_min`` and ``n_slack_droppers``. The design is a preset (seed, en50318_2002) or a
 design TOML file; the line starts in static equilibrium under ``F_mean`` at the contact
 points. The physics is ``catenary_model.fe_dynamics.FEDynamics`` (HHT-alpha, slack droppers);
 this class registers variables and delegates.
 """
 from __future__ import annotations
 
+import numpy as np
 from pythonfmu import Fmi2Slave
 
 from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, hold_mode, pin_globals,
@@ -16,17 +19,24 @@ from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, 
 
 _TABLE = CATENARY_INTERFACE + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
+    ("uplift_1", "output", "continuous", "m", "uplift of the steady arm nearest to contact point 1, now", 0.0),
+    ("uplift_2", "output", "continuous", "m", "uplift of the steady arm nearest to contact point 2, now", 0.0),
+    ("dropper_force_min", "output", "continuous", "N",
+     "smallest force in a taut dropper, now (slack droppers carry none; never < 0)", 0.0),
+    ("n_slack_droppers", "output", "continuous", "", "number of slack droppers, now", 0.0),
     ("design", "parameter", "fixed", "", "design preset (seed, en50318_2002) or a design TOML file", "seed"),
     ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
     ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
     ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
     ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 130.0),
     ("F_mean", "parameter", "fixed", "N", "contact force the line is in static equilibrium with at t = 0", 157.3),
-    ("mesh_size", "parameter", "fixed", "m", "largest element length", 0.25),
+    ("mesh_size", "parameter", "fixed", "m",
+     "largest element length (0.5 m: sigma converged to 0.1 %, see catenary_model.fe_model)", 0.5),
     ("input_interpolation", "parameter", "fixed", "",
      "0: forces are held over a step (FMI default); 1 or 2: they are the values at the end of the step", 0),
 ]
-_DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2", "uplift_max")}
+_DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2", "uplift_max", "uplift_1", "uplift_2",
+                                  "dropper_force_min", "n_slack_droppers")}
 
 
 class CatenaryFE(StateAndRealIO, Fmi2Slave):
@@ -64,7 +74,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs", Fmi2Status.ok)
         self._extra_state = {"t": 0.0}
         self._make(1e-3)  # factorised for 1 ms; again at the first step if that differs
-        self._write(self.model.positions(0.0), self.model.outputs(), 0.0)
+        self._write(self.model.positions(0.0), self.model.outputs(), self.model.support_uplift())
 
     def _offsets(self):
         return (self.L, 0.0) if self.n_pantographs == 2 else (0.0,)
@@ -81,7 +91,17 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             self.x_2, self.w_2, self.z_wire_2 = float(x[1]), float(w[1]), float(z[1] + w[1])
         else:
             self.x_2, self.w_2, self.z_wire_2 = self.x_1, self.w_1, self.z_wire_1
-        self.uplift_max = float(uplift)
+        self.uplift_max = float(uplift.max())
+        xs = self.fe.config.support_x
+        near = [int(np.argmin(np.abs(xs - xi))) for xi in x]
+        self.uplift_1 = float(uplift[near[0]])
+        self.uplift_2 = float(uplift[near[-1]])
+        m = self.model
+        if m is not None and m._T0.size:
+            T = m.dropper_tension()
+            taut = ~m.slack
+            self.dropper_force_min = float(T[taut].min()) if taut.any() else 0.0
+            self.n_slack_droppers = float(np.count_nonzero(m.slack))
 
     def do_step(self, current_time, step_size):
         try:
@@ -91,7 +111,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             self.model.set_inputs(F)
             w = self.model.step(step_size)
             self._extra_state["t"] = current_time + step_size
-            self._write(self.model.positions(self.model.time), w, self.model.support_uplift().max())
+            self._write(self.model.positions(self.model.time), w, self.model.support_uplift())
         except Exception as exc:
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
             raise

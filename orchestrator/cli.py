@@ -295,7 +295,15 @@ def _run_and_report(scenario_path, a, out: Path) -> int:
     for name, st in res.statistics.items():
         if "std" in st:
             print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N, max {st['max']:.1f} N, "
-                  f"min {st['min']:.1f} N, contact loss {st['contact_loss_pct']:.2f} %")
+                  f"min {st['min']:.1f} N, contact loss {st['contact_loss_pct']:.2f} %"
+                  + (f", steady-arm uplift max {1e3 * st['uplift_max_m']:.1f} mm"
+                     if st.get("uplift_max_m") is not None else ""))
+            wc = st.get("window_check")
+            if wc:
+                print(f"  {'':>10}  window: one more span left out moves std by "
+                      f"{wc['one_more_span_at_start_pct']:+.2f} % (start), {wc['one_more_span_at_end_pct']:+.2f} % "
+                      f"(end), {wc['one_more_span_at_both_pct']:+.2f} % (both)"
+                      + ("" if wc["under_1_pct"] else "  -- over 1 %: lengthen the line or shorten the window"))
     print(f"  wrote {', '.join(s.get('files', []))} to {out}")
     if res.outcome.status == "failed":
         print(f"pcosim: error: {res.outcome.message} (recorded data kept)", file=sys.stderr)
@@ -420,8 +428,8 @@ def build_parser() -> argparse.ArgumentParser:
     pap = sub.add_parser("paper", help="the seed paper's FE figures (static part: Figs. 7, 8, 10-13, "
                                        "Table 1) beside ASM2, PNG and paper.json")
     pap.add_argument("--out", required=True, help="output folder")
-    pap.add_argument("--mesh-size", type=float, default=0.25, metavar="M",
-                     help="FE element length [m], in (0, 5] (default 0.25)")
+    pap.add_argument("--mesh-size", type=float, default=0.5, metavar="M",
+                     help="FE element length [m], in (0, 5] (default 0.5)")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar")
     pap.set_defaults(func=_cmd_paper)
     return parser

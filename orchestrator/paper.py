@@ -31,6 +31,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import catenary_model as cm
+from catenary_model.fe_model import DEFAULT_MESH_SIZE
 
 __all__ = ["PAPER", "PARTS", "paper_static", "write_paper", "middle_span_nodes",
            "span_mean", "string_deflection", "fe_point_deflection", "wavelength_sweep",
@@ -293,7 +294,7 @@ def _fig13(path, n, amp, top):
 
 # --------------------------------------------------------------------------- the static part
 
-def paper_static(out_dir, mesh_size: float = 0.25, progress: bool = True, model=None,
+def paper_static(out_dir, mesh_size: float = DEFAULT_MESH_SIZE, progress: bool = True, model=None,
                  force: float = 100.0) -> dict:
     """The paper's static and v = 0 harmonic figures from our FE model of the seed line.
 
@@ -500,7 +501,7 @@ def _jsonable(obj):
 PARTS: dict[str, Callable[..., dict]] = {"static": paper_static}
 
 
-def write_paper(out_dir, parts=("static",), mesh_size: float = 0.25, progress: bool = True,
+def write_paper(out_dir, parts=("static",), mesh_size: float = DEFAULT_MESH_SIZE, progress: bool = True,
                 model=None) -> dict:
     """Run the given parts (names in :data:`PARTS`) into ``out_dir`` and write ``paper.json``
     (indent 2): {part name: its dict}. Results of other parts already in an existing

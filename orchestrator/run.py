@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .execution import Execution, Recorder, RunOutcome, make_algorithm, simulate, to_ticks
-from .stats import en50317_statistics, lowpass
+from .stats import en50317_statistics, lowpass, window_max, window_sensitivity
 from .system import Scenario, ScenarioError, load_scenario
 
 __all__ = ["RunResult", "run_scenario"]
@@ -68,8 +68,9 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     n_steps = stop_ticks // step_ticks
     recorded = []
     for role in sc.pantographs:
-        recorded += [r for r in (role.force, role.position, role.height) if r]
+        recorded += [r for r in (role.force, role.position, role.height, role.uplift) if r]
     recorded += [c.source for c in sc.connections]
+    recorded += list(sc.record)
     exe = Execution(sc, paths, algorithm, observed=recorded)
     try:
         exe.initialize()
@@ -90,6 +91,12 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     stats = {}
     for role in sc.pantographs:
         stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz)
+        if role.uplift:
+            stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
+        if ev.span_length and role.position:
+            stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
+                                                                  ev.start, ev.end, ev.span_length,
+                                                                  ev.lowpass_hz)
     it = np.asarray(outcome.iterations)
     summary = {
         "title": sc.title,

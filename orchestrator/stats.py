@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-__all__ = ["lowpass", "en50317_statistics"]
+__all__ = ["lowpass", "en50317_statistics", "window_max", "window_sensitivity"]
 
 
 def lowpass(t: np.ndarray, F: np.ndarray, cutoff_hz: float = 20.0) -> np.ndarray:
@@ -19,8 +19,9 @@ def lowpass(t: np.ndarray, F: np.ndarray, cutoff_hz: float = 20.0) -> np.ndarray
 
 def en50317_statistics(t, F, start: float = 0.0, end: float | None = None,
                        cutoff_hz: float = 20.0) -> dict:
-    """Mean, std, max, min, mean +/- 3 std of the low-passed force over [start, end] [N],
-    and the share of samples without contact (raw force <= 0) [%]."""
+    """Mean, std, actual max and min, mean +/- 3 std of the low-passed force over [start, end]
+    [N], the actual max and min of the raw force, and the share of samples without contact
+    (raw force <= 0) [%]."""
     t = np.asarray(t, dtype=float)
     F = np.asarray(F, dtype=float)
     ok = np.isfinite(t) & np.isfinite(F)
@@ -38,4 +39,35 @@ def en50317_statistics(t, F, start: float = 0.0, end: float | None = None,
     return {"window_s": [float(t[sel][0]), float(t[sel][-1])], "samples": int(sel.sum()),
             "mean": mean, "std": std, "max": float(w.max()), "min": float(w.min()),
             "stat_max": mean + 3 * std, "stat_min": mean - 3 * std,
+            "max_raw": float(raw.max()), "min_raw": float(raw.min()),
             "contact_loss_pct": float(100.0 * np.mean(raw <= 0.0)), "lowpass_hz": cutoff_hz}
+
+
+def window_max(t, y, start: float = 0.0, end: float | None = None) -> float | None:
+    """Largest value of a record over [start, end] (e.g. the steady-arm uplift [m])."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    end = t[-1] if end is None and t.size else end
+    sel = (t >= start) & (t <= end) & np.isfinite(y)
+    return float(y[sel].max()) if sel.any() else None
+
+
+def window_sensitivity(t, F, x, start: float, end: float | None, span_length: float,
+                       cutoff_hz: float = 20.0) -> dict | None:
+    """How much sigma moves when one more span is left out of the evaluation window at its
+    start, at its end, or at both [%]: the window excludes enough of the line's ends when
+    each is under 1 %. ``x`` is the pantograph's position record [m] (gives the span time)."""
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    end = float(t[-1]) if end is None else end
+    speed = (x[-1] - x[0]) / (t[-1] - t[0]) if t.size > 1 and t[-1] > t[0] else 0.0
+    if not speed > 0:
+        return None
+    ts = span_length / speed
+    base = en50317_statistics(t, F, start, end, cutoff_hz).get("std")
+    if base is None or end - start <= 3 * ts:
+        return None
+    out = {"span_time_s": ts, "std": base}
+    for key, (a, b) in {"one_more_span_at_start": (start + ts, end), "one_more_span_at_end": (start, end - ts),
+                        "one_more_span_at_both": (start + ts, end - ts)}.items():
+        out[key + "_pct"] = 100.0 * (en50317_statistics(t, F, a, b, cutoff_hz)["std"] / base - 1.0)
+    out["under_1_pct"] = all(abs(v) < 1.0 for k, v in out.items() if k.endswith("_pct"))
+    return out

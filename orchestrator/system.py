@@ -47,6 +47,7 @@ class PantographRole:
     force: str
     position: str
     height: str = ""
+    uplift: str = ""  # steady-arm uplift near this pantograph [m] (FE catenary)
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,7 @@ class Evaluation:
     start: float = 0.0
     end: float | None = None
     lowpass_hz: float = 20.0
+    span_length: float | None = None  # [m]: report how sigma moves if one more span is left out
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,7 @@ class Scenario:
     evaluation: Evaluation
     pantographs: tuple[PantographRole, ...]
     base_dir: Path = Path(".")
+    record: tuple[str, ...] = ()  # further outputs to record ('instance.variable')
 
     def instance(self, name: str) -> Instance:
         for inst in self.instances:
@@ -150,7 +153,7 @@ class Scenario:
                                     f"and {c.source})")
             seen_targets[c.target] = c.source
         for role in self.pantographs:
-            for key in ("force", "position", "height"):
+            for key in ("force", "position", "height", "uplift"):
                 ref = getattr(role, key)
                 if not ref:
                     continue
@@ -158,6 +161,14 @@ class Scenario:
                 if inst not in infos or var not in infos[inst]:
                     raise ScenarioError(f"pantograph '{role.name}': {key} = '{ref}' is not a variable "
                                         f"of the scenario's instances")
+        for ref in self.record:
+            inst, var = _split(ref)
+            v = infos.get(inst, {}).get(var)
+            if v is None or v.causality != "output":
+                outs = sorted(n for n, x in infos.get(inst, {}).items() if x.causality == "output")
+                raise ScenarioError(f"record: '{ref}' is not an output of the scenario's instances"
+                                    + (f"; the outputs of '{inst}' are {outs}" if inst in infos else
+                                       f"; instances are {sorted(infos)}"))
         return paths
 
 
@@ -168,7 +179,7 @@ def _split(ref: str) -> tuple[str, str]:
     return inst, var
 
 
-_TOP_KEYS = {"title", "run", "instances", "connections", "pantographs", "evaluation"}
+_TOP_KEYS = {"title", "run", "instances", "connections", "pantographs", "evaluation", "record"}
 _RUN_KEYS = set(RunSettings.__dataclass_fields__)
 _EVAL_KEYS = set(Evaluation.__dataclass_fields__)
 
@@ -224,10 +235,10 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
         conns.append(Connection(str(c[0]), str(c[1])))
     roles = []
     for i, raw in enumerate(data.get("pantographs", [])):
-        _unknown(f"{where} [[pantographs]] #{i + 1}", raw, {"name", "force", "position", "height"})
+        _unknown(f"{where} [[pantographs]] #{i + 1}", raw, {"name", "force", "position", "height", "uplift"})
         try:
             roles.append(PantographRole(str(raw["name"]), str(raw["force"]), str(raw["position"]),
-                                        str(raw.get("height", ""))))
+                                        str(raw.get("height", "")), str(raw.get("uplift", ""))))
         except KeyError as exc:
             raise ScenarioError(f"{where} [[pantographs]] #{i + 1} needs '{exc.args[0]}'") from None
     settings = _check_run(RunSettings(**run))
@@ -238,8 +249,17 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
     evaluation = Evaluation(**ev)
     if evaluation.lowpass_hz <= 0:
         raise ScenarioError(f"[evaluation] lowpass_hz must be > 0 Hz (got {evaluation.lowpass_hz})")
+    if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
+                                                   and evaluation.span_length > 0):
+        raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")
+    record = data.get("record", [])
+    if not (isinstance(record, list) and all(isinstance(r, str) for r in record)):
+        raise ScenarioError(f"{where}: 'record' must be a list of 'instance.output' names (got {record!r})")
+    for r in record:
+        _split(r)
     return Scenario(title=str(data.get("title", "")), instances=tuple(insts), connections=tuple(conns),
-                    run=settings, evaluation=evaluation, pantographs=tuple(roles), base_dir=base_dir)
+                    run=settings, evaluation=evaluation, pantographs=tuple(roles), base_dir=base_dir,
+                    record=tuple(record))
 
 
 def load_scenario(path: str | Path) -> Scenario:

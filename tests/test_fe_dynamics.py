@@ -124,7 +124,8 @@ def _reference_hht_with_slack(model, x0, F0, F1, n_steps, h=1e-3, hht=None):
             rhs = ((1 + al) * f - al * f_old + M @ ahat + (1 + al) * (Cs @ vhat)
                    - (1 + al) * (B[:, idx] @ T0[idx]) + al * g_old)
             u_new = sp.linalg.spsolve(A.tocsc(), rhs)
-            T = T0 - k * (B.T @ u_new)
+            v_new = ga / (be * h) * u_new - vhat
+            T = T0 - k * (B.T @ (u_new + bR * v_new))  # the rope's force, with its damping
             nxt = T < -1e-9 * T0
             if np.array_equal(nxt, S_new):
                 break

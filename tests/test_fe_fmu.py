@@ -71,3 +71,46 @@ def test_fe_scenario_runs_with_iterative_coupling(fmu_dir, short_design, tmp_pat
     F = res.data["pantograph.F_contact"]
     assert 100 < F.mean() < 220 and F.min() > 0
     assert res.summary["iterations_per_step"]["mean"] < 6
+
+
+def test_fe_run_reports_uplift_window_check_and_dropper_forces(fmu_dir, short_design, tmp_path):
+    """EN 50317 figures of an FE run (issue 4, point 8): per pantograph the statistics, the
+    raw max/min, the steady-arm uplift maximum and how sigma moves when one more span is
+    left out; the droppers' smallest force is recorded and never negative."""
+    sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc = sc.with_parameters({"catenary.design": str(short_design), "catenary.x_start": 5.0})
+    sc = sc.with_run(stop_time=3.0)
+    from dataclasses import replace
+    sc = replace(sc, evaluation=replace(sc.evaluation, start=0.2, end=2.9))
+    res = run_scenario(sc, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
+    st = res.statistics["pantograph"]
+    assert st["max_raw"] >= st["max"] and st["min_raw"] <= st["min"]
+    up = res.data["catenary.uplift_1"]
+    assert st["uplift_max_m"] == pytest.approx(up[(res.time >= 0.2) & (res.time <= 2.9)].max())
+    assert 0.005 < st["uplift_max_m"] < 0.2  # a steady arm does lift as the pantograph passes
+    wc = st["window_check"]
+    assert wc["span_time_s"] == pytest.approx(65.0 / (300 / 3.6), rel=1e-6)
+    assert set(wc) >= {"one_more_span_at_start_pct", "one_more_span_at_end_pct", "under_1_pct"}
+    assert res.data["catenary.dropper_force_min"].min() >= 0.0
+
+
+def test_record_refuses_an_unknown_output(fmu_dir):
+    from dataclasses import replace
+    from orchestrator.system import ScenarioError
+    sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc = replace(sc, record=("catenary.uplift_maxx",))
+    with pytest.raises(ScenarioError, match="record: 'catenary.uplift_maxx' is not an output.*uplift_max"):
+        sc.validate(fmu_dir)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["fe_single.toml", "fe_double.toml"])
+def test_shipped_fe_scenarios_have_no_dropper_in_compression(fmu_dir, name, tmp_path):
+    """Issue 4, point 6, on the shipped scenarios as they are (about 25 s each): the smallest
+    force in a taut dropper over the whole run is >= 0, the windows pass their own check."""
+    res = run_scenario(REPO_ROOT / "scenarios" / name, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
+    assert res.outcome.status == "completed"
+    assert res.data["catenary.dropper_force_min"].min() >= 0.0
+    assert res.data["catenary.n_slack_droppers"].max() >= 1  # droppers do slacken at 300 km/h
+    for st in res.statistics.values():
+        assert st["window_check"]["under_1_pct"]

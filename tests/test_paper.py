@@ -88,7 +88,7 @@ def test_fig8_deflection_agrees_with_the_point_stiffness(paper_run):
     from catenary_model.fe_model import assemble, vertical_stiffness
 
     f8 = paper_run[2]["static"]["fig8"]
-    model = assemble(load_design("seed"), 0.25)
+    model = assemble(load_design("seed"), paper_run[2]["static"]["settings"]["mesh_size_m"])
     for name in ("mid_span", "steady_arm"):
         kz = vertical_stiffness(model, [f8[name]["x_load_m"]])[0]
         assert f8[name]["w0_fe_m"] == pytest.approx(f8["force_N"] / kz, rel=1e-8)
