@@ -23,8 +23,8 @@ __all__ = ["beam_mass", "FEModel", "assemble", "vertical_stiffness", "DEFAULT_ME
 
 #: Default largest element length [m]. Chosen by convergence on the seed line (10 spans,
 #: monolithic solver, 1 ms): the 20 Hz low-passed contact-force sigma at 0.5 m is within
-#: 0.07 % of its value at 0.125 m at 250, 300 and 350 km/h (1.0 m: within 0.7 %); mean k_z
-#: within 0.2 % (tests/test_fe_verification.py, benchmarks/fe_speed.py).
+#: 0.13 % of its value at 0.125 m at 300 and 350 km/h (1.0 m: within 1.2 %); k_z within
+#: 0.1 % (tests/test_fe_verification.py).
 DEFAULT_MESH_SIZE = 0.5
 
 
@@ -79,9 +79,12 @@ class _Builder:
         """Tensioned beam elements; returns each element's (left, right) slope dofs. Without
         bending stiffness (a string) the slopes are released element by element: the exact
         solution has a kink at every point load, which shared (C1) slopes cannot follow.
-        ``linear``: a string as 2-node elements (tension T / l, consistent mass m l / 6
-        [[2, 1], [1, 2]]): exact for point loads at the nodes with one dof per node, which keeps
-        the band of the assembled matrices narrow; returns None (no slopes)."""
+        ``linear``: a string as 2-node elements: tension T / l, exact for point loads at the
+        nodes, one dof per node (the band of the assembled matrices stays narrow), and the
+        averaged mass m l / 12 [[5, 1], [1, 5]] (half consistent, half lumped), whose
+        dispersion error is O((kh)^4) instead of the consistent mass's O((kh)^2): on the
+        seed line it gives the contact-force sigma of the Hermite string to 0.1 % at 0.5 m,
+        where the consistent mass was 0.7 % off at 350 km/h. Returns None (no slopes)."""
         n_el = x.size - 1
         if linear:
             if EI != 0.0:
@@ -89,7 +92,7 @@ class _Builder:
             self.fixed.update(int(r) for r in r_dofs)
             for e, l in enumerate(np.diff(x)):
                 self.add([w_dofs[e], w_dofs[e + 1]], T / l * np.array([[1.0, -1.0], [-1.0, 1.0]]),
-                         mpl * l / 6 * np.array([[2.0, 1.0], [1.0, 2.0]]))
+                         mpl * l / 12 * np.array([[5.0, 1.0], [1.0, 5.0]]))
             return None
         if EI == 0.0:
             pairs = self.new(2 * n_el, np.repeat(x, 2)[1:-1]).reshape(n_el, 2)
@@ -214,9 +217,16 @@ def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel
         b.add([w[e], rot[e, 0], w[e + 1], rot[e, 1]], beam_mass(l, design.foundation.stiffness), None)
     b.fixed.update({int(w[0]), int(w[-1])})
     K, M, new_index = b.matrices()
-    h = design.contact_wire_height
+    # the design height at the supports, a parabolic pre-sag between them (a profile z0 whose
+    # span harmonics the closed form takes); the slope jumps at the supports (the nodes there
+    # take the mean of its two values)
+    L, h, p = design.span_length, design.contact_wire_height, design.presag
+    s = np.clip((x - supports[np.clip(np.searchsorted(supports, x, side="right") - 1, 0, supports.size - 2)]) / L,
+                0.0, 1.0)
+    z = h - 4 * p * s * (1 - s)
+    slope = np.where(np.isin(x, supports), 0.0, -4 * p * (1 - 2 * s) / L)  # at a support: the mean
     empty = np.zeros(0)
-    conf = InitialConfiguration(x=x, z_contact=np.full(x.size, h), slope_contact=np.zeros(x.size),
+    conf = InitialConfiguration(x=x, z_contact=z, slope_contact=slope,
                                 z_messenger=np.full(x.size, np.nan), dropper_x=empty, dropper_length=empty,
                                 dropper_tension=empty, support_force=np.zeros(supports.size),
                                 support_x=supports, span_length=design.span_length,

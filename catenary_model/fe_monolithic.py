@@ -87,10 +87,8 @@ class FEMonolithic(TimeStepper):
         # catenary: the t_n part of the contact loads, and a unit load at each contact point
         rhs = c._rhs(-a * c._load(t0, self._F))
         u_a0 = c._lu.solve(rhs)
-        Zc = np.zeros((c.model.n_dof, self.n_p))  # K_eff^-1 of (1 + alpha) N_i: local
-        for i, (xa, xb) in enumerate(zip(self.positions(t0), self.positions(t1))):
-            i0, i1, z = c.unit_response(xb, xa, 1 + a, 0.0)
-            Zc[i0:i1, i] = z
+        units = [c.unit_response(xb, xa, 1 + a, 0.0)  # K_eff^-1 of (1 + alpha) N_i: local windows
+                 for xa, xb in zip(self.positions(t0), self.positions(t1))]
         # pantographs: HHT predictors; the head force -(F - F_s) enters as (1+a) at t_n+1, -a at t_n
         P = self.pan
         y, yv, ya = self._y, self._yv, self._ya
@@ -103,20 +101,36 @@ class FEMonolithic(TimeStepper):
         z0 = c.model.config.contact_height(x1)
         elems = [c._element(x) for x in x1]
 
-        def at_contacts(vec):  # N_i^T vec for every contact point
-            return np.array([N[d >= 0] @ vec[d[d >= 0]] for d, N in elems])
+        def at_contacts(vec, i0=0):  # N_i^T vec for every contact point (vec from dof i0 on)
+            out = np.zeros(len(elems))
+            for i, (d, N) in enumerate(elems):
+                ok = (d >= 0) & (d - i0 >= 0) & (d - i0 < vec.size)
+                out[i] = N[ok] @ vec[d[ok] - i0]
+            return out
+
+        def full(unit):
+            i0, i1, z = unit
+            v = np.zeros(c.model.n_dof)
+            v[i0:i1] = z
+            return v
 
         found = {}
 
         def solve(slack):
             u_a = c._with_slack(u_a0, rhs, slack)
-            Zs = np.column_stack([c._woodbury(Zc[:, i], slack) for i in range(self.n_p)])
-            Cm = np.column_stack([at_contacts(Zs[:, j]) for j in range(self.n_p)])  # C_ij = N_i^T Zs_j
+            if slack.any():  # the responses through the slack droppers' Woodbury correction
+                Zs = [(0, c.model.n_dof, c._woodbury(full(un), slack)) for un in units]
+            else:
+                Zs = units
+            Cm = np.column_stack([at_contacts(z, i0) for i0, _, z in Zs])  # C_ij = N_i^T Zs_j
             A = np.eye(self.n_p) * (1 + self.k_h * (1 + a) * self._gp[0]) + self.k_h * Cm
             r = self.k_h * (self.z_head0 + y_a[:, 0] - z0 - at_contacts(u_a))
             F = self._contact_forces(A, r)
             found["F"] = F
-            return u_a + Zs @ F
+            u = u_a.copy()
+            for (i0, i1, z), Fj in zip(Zs, F):
+                u[i0:i1] += Fj * z
+            return u
 
         u_new, slack = c._settle_slack(solve)
         F = found["F"]

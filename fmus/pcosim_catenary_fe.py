@@ -24,7 +24,7 @@ _TABLE = CATENARY_INTERFACE + [
     ("dropper_force_min", "output", "continuous", "N",
      "smallest force in a taut dropper, now (slack droppers carry none; never < 0)", 0.0),
     ("n_slack_droppers", "output", "continuous", "", "number of slack droppers, now", 0.0),
-    ("design", "parameter", "fixed", "", "design preset (seed, en50318_2002) or a design TOML file", "seed"),
+    ("design", "parameter", "fixed", "", "design preset (seed, uniform_string, en50318_2002) or a design TOML file", "seed"),
     ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
     ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
     ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),

@@ -11,6 +11,8 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import json
+import shutil
+import tempfile
 import sys
 import zipfile
 from dataclasses import dataclass
@@ -148,8 +150,8 @@ def build_fmu(spec: FmuSpec, out_dir: Path, force: bool = False) -> tuple[Path, 
         return target, False
     cls = _load_class(spec)
     project = [FMU_SRC / "pcosim_fmu_support.py"] + [REPO_ROOT / p for p in spec.packages]
-    tmp = out_dir / f".{spec.name}.partial"
-    tmp.mkdir(exist_ok=True)
+    # a folder of its own: two processes building into the same folder must not collide
+    tmp = Path(tempfile.mkdtemp(prefix=f".{spec.name}.", suffix=".partial", dir=out_dir))
     built = FmuBuilder.build_FMU(_script(spec), dest=tmp, project_files=project,
                                  needsExecutionTool=False, canGetAndSetFMUstate=True,
                                  canHandleVariableCommunicationStepSize=spec.variable_step)
@@ -165,9 +167,8 @@ def build_fmu(spec: FmuSpec, out_dir: Path, force: bool = False) -> tuple[Path, 
             zout.writestr(item, data)
         zout.writestr("resources/pcosim_build.json",
                       json.dumps({"sources_sha256": digest, "fmu": spec.name}))
-    partial.replace(target)
-    built.unlink(missing_ok=True)
-    tmp.rmdir()
+    partial.replace(target)  # atomic: a reader sees the old FMU or the new one
+    shutil.rmtree(tmp, ignore_errors=True)
     return target, True
 
 
