@@ -133,7 +133,7 @@ class FEDynamics(TimeStepper):
         self.c_m = 1 / (b * dt**2) + (1 + a) * g / (b * dt) * self.aR
         self.c_k = (1 + a) + (1 + a) * g / (b * dt) * self.bR
         self._lu = _BandedSPD(self.c_m * M + self.c_k * K)
-        self._MK = sp.hstack([M, K], format="csr")  # [M K] @ [p; q] = M p + K q in one product
+        self._M = M.tocsr()
         self._C = self._predictor_matrix()
         self.window = self._probe_window()
         # droppers: b_j = e_contact - e_carrier; K holds k_j b_j b_j^T; slack removes it.
@@ -257,8 +257,7 @@ class FEDynamics(TimeStepper):
         else:  # ramped: the old end is the previous input
             f = -a * self._load(t0, self._prev_inputs)
             old_w = 0.0
-        rhs = self._rhs(f)
-        u_base = self._lu.solve(rhs)
+        u_base = self._base_solve(f)
         units = [self.unit_response(x1, x0, 1 + a, old_w) for x0, x1 in zip(self.positions(t0), self.positions(t1))]
         self._base_cache = (self.time, key, (u_base, units), (self._new_pred, self._vhat))
         return u_base, units
@@ -301,15 +300,22 @@ class FEDynamics(TimeStepper):
     # the next step's predictors and the mass and stiffness parts of its right-hand side are
     # one (4 x 3) combination of them (a single pass over the state) and one sparse product.
     def _predictor_matrix(self) -> np.ndarray:
+        """Rows: ahat', vhat', p - (c_m / c_k) q and q / c_k, on (u, ahat, vhat), where the HHT
+        right-hand side is f + M p + K q. As K = (K_eff - c_m M) / c_k,
+
+            K_eff^-1 (f + M p + K q) = K_eff^-1 (f + M (p - c_m / c_k q)) + q / c_k:
+
+        one sparse product (M's) per step instead of two."""
         dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
         aR, bR = self.aR, self.bR
-        # rows: ahat', vhat', mass part, stiffness part; columns: u, v, a
+        # on (u, v, a): the predictors, then the mass part p and the stiffness part q
         ah = np.array([1 / (b * dt**2), 1 / (b * dt), (0.5 - b) / b])
         vh = np.array([g / (b * dt), g / b - 1, g * dt * (0.5 - b) / b - dt * (1 - g)])
         rm = ah + (1 + a) * aR * vh + np.array([0.0, a * aR, 0.0])
         rk = (1 + a) * bR * vh + np.array([a, a * bR, 0.0])
         uva = np.array([[1.0, 0.0, 0.0], [g / (b * dt), 0.0, -1.0], [1 / (b * dt**2), -1.0, 0.0]])
-        return np.vstack([ah, vh, rm, rk]) @ uva  # on (u, ahat, vhat)
+        rows = np.vstack([ah, vh, rm - self.c_m / self.c_k * rk, rk / self.c_k])
+        return rows @ uva  # on (u, ahat, vhat)
 
     def _predictors_at_rest(self, u: np.ndarray) -> np.ndarray:
         """(ahat, vhat) for which v = a = 0 at displacement u."""
@@ -323,15 +329,17 @@ class FEDynamics(TimeStepper):
     def acc(self) -> np.ndarray:
         return self.u / (self.b_hht * self.h**2) - self._pred[0]
 
-    def _rhs(self, f: np.ndarray) -> np.ndarray:
-        """Right-hand side of the HHT step K_eff u_n+1 = rhs for the load term ``f`` (the
-        (1 + alpha) f_n+1 - alpha f_n of the external forces); keeps the Newmark predictors."""
+    def _base_solve(self, f: np.ndarray) -> np.ndarray:
+        """u_n+1 of the HHT step K_eff u_n+1 = f + M p + K q (+ the slack droppers' terms) for
+        the load term ``f`` (the (1 + alpha) f_n+1 - alpha f_n of the external forces), with
+        the droppers of the last step's slack set taken out of the t_n terms only; keeps the
+        Newmark predictors."""
         n = self.model.n_dof
         X = np.empty((3, n))
         X[0] = self.u
         X[1:] = self._pred
-        P = self._C @ X  # ahat', vhat', mass part, stiffness part
-        rhs = f + self._MK @ P[2:].reshape(-1)
+        P = self._C @ X  # ahat', vhat', p - c_m/c_k q, q / c_k
+        rhs = f + self._M @ P[2]
         # droppers slack at t_n: no stiffness and no static tension in the t_n terms
         Sn = np.flatnonzero(self.slack)
         if Sn.size:
@@ -342,7 +350,9 @@ class FEDynamics(TimeStepper):
             self._b_add(rhs, Sn, -(self._dk[Sn] * old_k - a * self._T0[Sn]))
         self._new_pred = P[:2]
         self._vhat = P[1]
-        return rhs
+        u = self._lu.solve(rhs)
+        u += P[3]
+        return u
 
     def _settle_slack(self, solve):
         """The set of slack droppers at t_n+1, consistent: every taut dropper pulling and every

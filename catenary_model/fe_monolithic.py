@@ -85,8 +85,8 @@ class FEMonolithic(TimeStepper):
         dt, a, b, g = c.h, c.a_hht, c.b_hht, c.g_hht
         t0, t1 = self.time, self.time + dt
         # catenary: the t_n part of the contact loads, and a unit load at each contact point
-        rhs = c._rhs(-a * c._load(t0, self._F))
-        u_a0 = c._lu.solve(rhs)
+        u_a0 = c._base_solve(-a * c._load(t0, self._F))
+        rhs = None
         units = [c.unit_response(xb, xa, 1 + a, 0.0)  # K_eff^-1 of (1 + alpha) N_i: local windows
                  for xa, xb in zip(self.positions(t0), self.positions(t1))]
         # pantographs: HHT predictors; the head force -(F - F_s) enters as (1+a) at t_n+1, -a at t_n

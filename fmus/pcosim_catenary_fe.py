@@ -52,6 +52,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self.model = None
         self.fe = None
         self._extra_state = {}
+        self._derived_for = None
 
     def exit_initialization_mode(self):
         from catenary_model.design import load_design
@@ -74,7 +75,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs", Fmi2Status.ok)
         self._extra_state = {"t": 0.0}
         self._make(1e-3)  # factorised for 1 ms; again at the first step if that differs
-        self._write(self.model.positions(0.0), self.model.outputs(), self.model.support_uplift())
+        self._write(self.model.positions(0.0), self.model.outputs())
 
     def _offsets(self):
         return (self.L, 0.0) if self.n_pantographs == 2 else (0.0,)
@@ -84,24 +85,35 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self.model = FEDynamics(self.fe, h=h, v=self.speed, x0=self.x_start, offsets=self._offsets(),
                                 initial_forces=[self.F_mean] * self.n_pantographs, hold=self._hold)
 
-    def _write(self, x, w, uplift):
+    def _write(self, x, w):
         z = self.fe.config.contact_height(x)
         self.x_1, self.w_1, self.z_wire_1 = float(x[0]), float(w[0]), float(z[0] + w[0])
         if self.n_pantographs == 2:
             self.x_2, self.w_2, self.z_wire_2 = float(x[1]), float(w[1]), float(z[1] + w[1])
         else:
             self.x_2, self.w_2, self.z_wire_2 = self.x_1, self.w_1, self.z_wire_1
-        self.uplift_max = float(uplift.max())
+
+    def _derived(self) -> dict:
+        """The monitoring outputs, computed when read (not at every retry of a step) for the
+        model's current state."""
+        m = self.model
+        if m is None:
+            return dict.fromkeys(DERIVED, 0.0)
+        if self._derived_for is m.u:
+            return self._derived_values
+        uplift = m.support_uplift()
+        x = m.positions(m.time)
         xs = self.fe.config.support_x
         near = [int(np.argmin(np.abs(xs - xi))) for xi in x]
-        self.uplift_1 = float(uplift[near[0]])
-        self.uplift_2 = float(uplift[near[-1]])
-        m = self.model
-        if m is not None and m._T0.size:
+        out = {"uplift_max": float(uplift.max()), "uplift_1": float(uplift[near[0]]),
+               "uplift_2": float(uplift[near[-1]]), "dropper_force_min": 0.0, "n_slack_droppers": 0.0}
+        if m._T0.size:
             T = m.dropper_tension()
             taut = ~m.slack
-            self.dropper_force_min = float(T[taut].min()) if taut.any() else 0.0
-            self.n_slack_droppers = float(np.count_nonzero(m.slack))
+            out["dropper_force_min"] = float(T[taut].min()) if taut.any() else 0.0
+            out["n_slack_droppers"] = float(np.count_nonzero(m.slack))
+        self._derived_for, self._derived_values = m.u, out
+        return out
 
     def do_step(self, current_time, step_size):
         try:
@@ -111,12 +123,24 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             self.model.set_inputs(F)
             w = self.model.step(step_size)
             self._extra_state["t"] = current_time + step_size
-            self._write(self.model.positions(self.model.time), w, self.model.support_uplift())
+            self._write(self.model.positions(self.model.time), w)
         except Exception as exc:
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
             raise
         return True
 
 
+
+DERIVED = ("uplift_max", "uplift_1", "uplift_2", "dropper_force_min", "n_slack_droppers")
+
+
+def _derived_property(name):
+    return property(lambda self: self._derived()[name], lambda self, value: None,
+                    doc=f"output '{name}', computed when read")
+
+
+for _name in DERIVED:
+    setattr(CatenaryFE, _name, _derived_property(_name))
+CatenaryFE.STATE_SKIP = DERIVED  # derived from the model's state: not saved with it
 
 pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)

@@ -102,16 +102,17 @@ def register_table(slave, table) -> None:
     fast_real_io(slave)
 
 
-def _state_names(table) -> list[str]:
-    """Attributes that change after initialisation: inputs and outputs (parameters are fixed)."""
-    return [_attr(row[0]) for row in table if row[1] in ("input", "output", "local")]
+def _state_names(table, skip=()) -> list[str]:
+    """Attributes that change after initialisation: inputs and outputs (parameters are fixed),
+    less those in ``skip`` (outputs derived from the model's state when read)."""
+    return [_attr(row[0]) for row in table if row[1] in ("input", "output", "local") and row[0] not in skip]
 
 
 def snapshot(slave, table, model) -> dict:
     """The inputs, outputs and the model's whole internal state (values are immutable scalars)."""
     names = slave.__dict__.get("_pcosim_state_names")
     if names is None:
-        names = slave._pcosim_state_names = _state_names(table)
+        names = slave._pcosim_state_names = _state_names(table, getattr(slave, "STATE_SKIP", ()))
     return {"values": {k: getattr(slave, k) for k in names},
             "model": None if model is None else model.get_state(),
             "extra": dict(getattr(slave, "_extra_state", {}))}  # flat dict of scalars

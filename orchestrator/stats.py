@@ -57,7 +57,10 @@ def window_sensitivity(t, F, x, start: float, end: float | None, span_length: fl
     start, at its end, or at both [%]: the window excludes enough of the line's ends when
     each is under 1 %. ``x`` is the pantograph's position record [m] (gives the span time)."""
     t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
-    end = float(t[-1]) if end is None else end
+    if t.size < 2:
+        return None
+    end = float(t[-1]) if end is None else min(end, float(t[-1]))
+    start = max(start, float(t[0]))
     speed = (x[-1] - x[0]) / (t[-1] - t[0]) if t.size > 1 and t[-1] > t[0] else 0.0
     if not speed > 0:
         return None
@@ -68,6 +71,9 @@ def window_sensitivity(t, F, x, start: float, end: float | None, span_length: fl
     out = {"span_time_s": ts, "std": base}
     for key, (a, b) in {"one_more_span_at_start": (start + ts, end), "one_more_span_at_end": (start, end - ts),
                         "one_more_span_at_both": (start + ts, end - ts)}.items():
-        out[key + "_pct"] = 100.0 * (en50317_statistics(t, F, a, b, cutoff_hz)["std"] / base - 1.0)
+        s = en50317_statistics(t, F, a, b, cutoff_hz).get("std")
+        if s is None:
+            return None
+        out[key + "_pct"] = 100.0 * (s / base - 1.0)
     out["under_1_pct"] = all(abs(v) < 1.0 for k, v in out.items() if k.endswith("_pct"))
     return out
