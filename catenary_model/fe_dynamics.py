@@ -232,12 +232,25 @@ class FEDynamics(TimeStepper):
     # -- the step ---------------------------------------------------------------------------------
     def _step_impl(self, h: float) -> None:
         self._check_step(h)
-        u_base, units = self._base()
-        u0 = u_base.copy()
-        for (i0, i1, z), F in zip(units, self._inputs):
-            u0[i0:i1] += F * z
+        u_base, units, force_of = self._base()
+        F = self._inputs
+        if not self.slack.any() and self._T0.size:
+            # the droppers' forces are linear in the contact forces: if none turns into a push,
+            # the step is done without touching the droppers (the usual retry of a step)
+            T = force_of[0] + force_of[1] @ F
+            if not np.any(T < -1e-9 * self._T0):
+                self._commit(self._add_units(u_base, units, F), self.slack)
+                return
+        u0 = self._add_units(u_base, units, F)
         u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, None, s))
         self._commit(u_new, slack)
+
+    @staticmethod
+    def _add_units(u_base, units, F) -> np.ndarray:
+        u = u_base.copy()
+        for (i0, i1, z), Fi in zip(units, F):
+            u[i0:i1] += Fi * z
+        return u
 
     def _base(self):
         """The step's solution without the new contact forces, and its response to a unit force
@@ -249,6 +262,7 @@ class FEDynamics(TimeStepper):
         if c is not None and c[0] == self.time and all(a is b for a, b in zip(c[1], key)):
             self._new_pred, self._vhat = c[3]
             return c[2]
+        # (the droppers' forces at t_n+1 as T_base + T_unit @ F, for the fast path of _step_impl)
         a = self.a_hht
         t0, t1 = self.time, self.time + self.h
         if self.hold == "zoh":  # F held over the step: it weighs both ends
@@ -259,8 +273,26 @@ class FEDynamics(TimeStepper):
             old_w = 0.0
         u_base = self._base_solve(f)
         units = [self.unit_response(x1, x0, 1 + a, old_w) for x0, x1 in zip(self.positions(t0), self.positions(t1))]
-        self._base_cache = (self.time, key, (u_base, units), (self._new_pred, self._vhat))
-        return u_base, units
+        force_of = self._dropper_force_map(u_base, units)
+        self._base_cache = (self.time, key, (u_base, units, force_of), (self._new_pred, self._vhat))
+        return u_base, units, force_of
+
+    def _dropper_force_map(self, u_base, units):
+        """(T_base, T_unit): the dropper forces of the step (elastic and damping, all droppers
+        taut) are T_base + T_unit @ F for contact forces F."""
+        c_v = self.g_hht / (self.b_hht * self.h)  # v_n+1 = c_v u_n+1 - vhat
+        k, bR = self._dk, self.bR
+        e0 = self._elongation(u_base)
+        T_base = self._T0 - k * (e0 + bR * (c_v * e0 - self._elongation(self._vhat)))
+        T_unit = np.zeros((self._T0.size, len(units)))
+        ci, ti = self._dd[:, 0], self._dd[:, 1]
+        for j, (i0, i1, z) in enumerate(units):
+            def at(d):
+                ok = (d >= i0) & (d < i1)
+                return np.where(ok, z[np.clip(d - i0, 0, z.size - 1)], 0.0)
+            e = at(ci) - at(ti)
+            T_unit[:, j] = -k * (1 + bR * c_v) * e
+        return T_base, T_unit
 
     def unit_response(self, x1: float, x0: float, w1: float, w0: float):
         """K_eff^-1 (w1 N(x1) + w0 N(x0)) on the dofs near x0, x1: (i0, i1, values)."""

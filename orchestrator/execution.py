@@ -33,10 +33,18 @@ def to_ticks(seconds: float, what: str) -> int:
 class _Node:
     """One instance in the execution: its FMU, its coupled inputs and the outputs others read."""
 
-    def __init__(self, inst: FmuInstance, in_names, out_names):
+    def __init__(self, inst: FmuInstance, in_names, out_names, n_coupled: int | None = None):
         self.inst = inst
         self.in_names, self.out_names = list(in_names), list(out_names)
         self.get_out, _ = inst.real_accessor(self.out_names) if self.out_names else (lambda: [], None)
+        # the outputs others read come first; the rest are only recorded
+        self.n_coupled = len(self.out_names) if n_coupled is None else n_coupled
+        if self.n_coupled < len(self.out_names):
+            get_c, _ = (inst.real_accessor(self.out_names[: self.n_coupled]) if self.n_coupled
+                        else (lambda: [], None))
+            self.get_coupled = lambda: get_c() + self.out[self.n_coupled:]
+        else:
+            self.get_coupled = self.get_out
         _, self.set_in = inst.real_accessor(self.in_names) if self.in_names else (None, lambda v: None)
         self.sources: list[tuple[int, int]] = []  # for each input: (node index, output index)
         self.out = [0.0] * len(self.out_names)
@@ -67,6 +75,7 @@ class Execution:
             targets[ti].append((tv, si, sv))
             if sv not in needed[si]:
                 needed[si].append(sv)
+        n_coupled = {n: len(v) for n, v in needed.items()}
         for ref in observed:  # read with the coupled outputs, in the same call
             inst, var = ref.split(".", 1)
             if inst not in self.instances:
@@ -76,7 +85,8 @@ class Execution:
             if var not in needed[inst]:
                 needed[inst].append(var)
         self.names = [i.name for i in scenario.instances]
-        self.nodes = [_Node(self.instances[n], [t[0] for t in targets[n]], needed[n]) for n in self.names]
+        self.nodes = [_Node(self.instances[n], [t[0] for t in targets[n]], needed[n], n_coupled[n])
+                      for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
         for node, n in zip(self.nodes, self.names):
             node.sources = [(index[si], self.nodes[index[si]].out_names.index(sv)) for _, si, sv in targets[n]]
@@ -244,7 +254,7 @@ class Iterative:
                             u = [0.5 * (a + b) for a, b in zip(u, start_in[nodes.index(node)])]
                         node.set_in(u)
                     node.inst.do_step(t, h)
-                    node.out = node.get_out()
+                    node.out = node.get_coupled()  # the recorded-only outputs once converged
                 if not torn:
                     break
                 new = [nodes[j].out[k] for j, k in self._torn_src]
@@ -269,6 +279,9 @@ class Iterative:
         finally:
             for node, st in zip(nodes, states):
                 node.inst.free_state(st)
+        for node in nodes:
+            if node.n_coupled < len(node.out_names):
+                node.out = node.get_out()
         # the relaxation that converged is the best first guess for the next step
         if 0.0 < omega < 2.0:
             self.omega = omega
