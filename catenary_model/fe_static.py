@@ -55,6 +55,10 @@ class TensionedBeam:
     q: float  # uniform load [N/m] (> 0 upward)
 
     def assemble(self):
+        """(K, f) of the beam; assembled once (the instance is immutable) and reused."""
+        cached = self.__dict__.get("_assembled")
+        if cached is not None:
+            return cached[0], cached[1].copy()
         x = np.asarray(self.x, dtype=float)
         n = x.size
         rows, cols, vals = [], [], []
@@ -68,6 +72,7 @@ class TensionedBeam:
             f[dofs] += beam_load(l, self.q)
         K = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(2 * n, 2 * n)).tocsr()
+        object.__setattr__(self, "_assembled", (K, f.copy()))
         return K, f
 
     def solve(self, fixed_nodes, fixed_values, point_loads=None, springs=None):
@@ -109,6 +114,7 @@ class InitialConfiguration:
     support_x: np.ndarray
     span_length: float
     span_index: int  # the span whose height is given as z0 (the middle one)
+    stitch_shapes: tuple = ()  # (x, z) arrays of every stitch wire [m]
 
     def contact_height(self, xq) -> np.ndarray:
         """Contact-wire height at positions xq [m]: the elements' own cubic (Hermite) shapes."""
@@ -132,6 +138,28 @@ class InitialConfiguration:
         s2, s3 = s * s, s * s * s
         return ((2 * s3 - 3 * s2 + 1) * float(self.z_contact[e]) + (s3 - 2 * s2 + s) * l * float(self.slope_contact[e])
                 + (-2 * s3 + 3 * s2) * float(self.z_contact[e + 1]) + (s3 - s2) * l * float(self.slope_contact[e + 1]))
+
+    def write(self, out_dir) -> list[str]:
+        """Write the configuration as CSV files into ``out_dir``: ``wires.csv`` (x and the
+        contact-wire and messenger heights at the nodes), ``stitch_wires.csv`` (x and height of
+        every stitch wire, numbered), ``droppers.csv`` (x, length, static tension). Returns
+        the file names."""
+        from pathlib import Path
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        np.savetxt(out / "wires.csv", np.column_stack([self.x, self.z_contact, self.z_messenger]),
+                   delimiter=",", header="x_m,z_contact_m,z_messenger_m", comments="", fmt="%.9g")
+        names = ["wires.csv"]
+        if self.stitch_shapes:
+            rows = np.vstack([np.column_stack([np.full(x.size, i + 1), x, z])
+                              for i, (x, z) in enumerate(self.stitch_shapes)])
+            np.savetxt(out / "stitch_wires.csv", rows, delimiter=",", header="stitch_wire,x_m,z_m",
+                       comments="", fmt=["%d", "%.9g", "%.9g"])
+            names.append("stitch_wires.csv")
+        np.savetxt(out / "droppers.csv", np.column_stack([self.dropper_x, self.dropper_length,
+                                                          self.dropper_tension]),
+                   delimiter=",", header="x_m,length_m,tension_N", comments="", fmt="%.9g")
+        return names + ["droppers.csv"]
 
     def z0_profile(self, samples: int = 1040) -> HeightProfile:
         """z0(x) over the middle span on ``samples`` uniform points from its start (endpoint
@@ -204,29 +232,51 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.5) -> Ini
     # 2. stitch wires carry the droppers within them; the messenger the others
     mw = design.messenger
     top = h + design.system_height
-    m_loads: dict[int, float] = {}
     z_carrier = np.full(dpos.size, np.nan)
-    if stitch is not None:
-        for s0, near, a, b in stitch_spans(design, supports, dpos):
-            xs = _mesh(np.concatenate([[a, s0, b], dpos[near]]), mesh_size)
-            sn = {round(v, 9): i for i, v in enumerate(xs)}
-            sw = TensionedBeam(xs, 0.0, stitch.T, -stitch.mass_per_length * G)
+    spans_st = stitch_spans(design, supports, dpos) if stitch is not None else []
+    for _, near, _, _ in spans_st:
+        carried[near] = True
+    direct = {}  # the droppers the messenger carries itself
+    for j in np.flatnonzero(~carried):
+        direct[idx(dpos[j])] = direct.get(idx(dpos[j]), 0.0) - (F_drop[j] + 0.5 * w_dropper + clamp_m)
+    mb = TensionedBeam(x, mw.EI, mw.T, -mw.mass_per_length * G)
+    # The stitch wires hang from the messenger at their ends, so where their ends are depends on
+    # the messenger's sag (some 0.3 m over half a stitch wire) and what they load the messenger
+    # with on where their ends are (a height difference tilts a 3.5 kN wire): iterated to
+    # consistency, from the ends at the support height.
+    z_end: dict[float, float] = {}
+    stitch_xz: list = []
+    beams = {}
+    for _ in range(100):
+        m_loads = dict(direct)
+        stitch_xz = []
+        for s0, near, a, b in spans_st:
+            if s0 not in beams:
+                xs = _mesh(np.concatenate([[a, s0, b], dpos[near]]), mesh_size)
+                beams[s0] = (xs, {round(v, 9): i for i, v in enumerate(xs)},
+                             TensionedBeam(xs, 0.0, stitch.T, -stitch.mass_per_length * G))
+            xs, sn, sw = beams[s0]
             pl = {sn[round(dpos[j], 9)]: -(F_drop[j] + 0.5 * w_dropper + clamp_m) for j in near}
-            # fixed at the support; at its ends hung from the messenger (there taken at the
-            # support height: the messenger's sag over half a stitch wire is a second-order
-            # correction to the dropper length)
-            fx = [sn[round(v, 9)] for v in (a, s0, b) if round(v, 9) in sn]
-            ws, _, Rs = sw.solve(fx, np.full(len(fx), top), pl)
+            pts = sorted({round(v, 9) for v in (a, s0, b)})  # a support at the line's end is an end
+            zs = [top if (v == round(s0, 9) or v in (0.0, round(supports[-1], 9))) else z_end.get(v, top)
+                  for v in pts]
+            ws, _, Rs = sw.solve([sn[v] for v in pts], np.array(zs), pl)
+            stitch_xz.append((xs, ws))
             for j in near:
                 z_carrier[j] = ws[sn[round(dpos[j], 9)]]
-                carried[j] = True
-            for v, r in zip((a, s0, b), Rs):
-                if v not in (s0,):
+            for v, r in zip(pts, Rs):
+                if v != round(s0, 9) and 0.0 < v < supports[-1]:  # on the messenger
                     m_loads[idx(v)] = m_loads.get(idx(v), 0.0) - r
-    for j in np.flatnonzero(~carried):
-        m_loads[idx(dpos[j])] = m_loads.get(idx(dpos[j]), 0.0) - (F_drop[j] + 0.5 * w_dropper + clamp_m)
-    mb = TensionedBeam(x, mw.EI, mw.T, -mw.mass_per_length * G)
-    w_m, _, _ = mb.solve([idx(v) for v in supports], np.full(supports.size, top), m_loads)
+        w_m, _, _ = mb.solve([idx(v) for v in supports], np.full(supports.size, top), m_loads)
+        new = {round(v, 9): float(w_m[idx(v)]) for _, _, a, b in spans_st for v in (a, b)
+               if 0.0 < v < supports[-1]}
+        change = max((abs(new[v] - z_end.get(v, top)) for v in new), default=0.0)
+        z_end = new
+        if change < 1e-11:
+            break
+    else:
+        raise DesignError(f"design '{design.name}': the stitch wires and the messenger do not settle "
+                          "to one static shape")
     for j in np.flatnonzero(~carried):
         z_carrier[j] = w_m[idx(dpos[j])]
     length = z_carrier - z_design
@@ -241,4 +291,5 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = 0.5) -> Ini
                           f"({tension[j]:.1f} N): the design heights cannot be held by droppers")
     return InitialConfiguration(x=x, z_contact=w_c, slope_contact=slope_c, z_messenger=w_m, dropper_x=dpos,
                                 dropper_length=length, dropper_tension=tension, support_force=support_force,
-                                support_x=supports, span_length=L, span_index=n_sp // 2)
+                                support_x=supports, span_length=L, span_index=n_sp // 2,
+                                stitch_shapes=tuple(stitch_xz))

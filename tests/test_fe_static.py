@@ -71,3 +71,24 @@ def test_a_messenger_too_low_is_refused():
     d = load_design("seed")
     with pytest.raises(DesignError, match="messenger lies below the contact wire"):
         initial_configuration(replace(d, system_height=0.05))
+
+
+def test_stitch_wires_hang_from_the_sagging_messenger(tmp_path):
+    """The stitch wires' ends are where the messenger is (iterated with its sag), also at the
+    line's end supports; every dropper is in tension with a length between 0.3 and 1.4 m, the
+    same in the first span as in the middle one (to 1 cm), and the configuration is written."""
+    from catenary_model.design import load_design
+    from catenary_model.fe_static import initial_configuration
+    conf = initial_configuration(load_design("seed"), 0.5)
+    n = len(load_design("seed").droppers.positions)
+    mid = conf.span_index * n
+    assert np.allclose(conf.dropper_length[:n], conf.dropper_length[mid:mid + n], atol=0.01)
+    assert conf.dropper_length.min() > 0.3 and conf.dropper_length.max() < 1.4
+    for xs, zs in conf.stitch_shapes:  # each end at the messenger's height there (or a support)
+        for xe, ze in ((xs[0], zs[0]), (xs[-1], zs[-1])):
+            i = int(np.argmin(np.abs(conf.x - xe)))
+            assert ze == pytest.approx(conf.z_messenger[i], abs=1e-9)
+    names = conf.write(tmp_path)
+    assert names == ["wires.csv", "stitch_wires.csv", "droppers.csv"]
+    d = np.loadtxt(tmp_path / "droppers.csv", delimiter=",", skiprows=1)
+    assert d.shape == (conf.dropper_x.size, 3) and np.all(d[:, 2] > 0)
