@@ -338,23 +338,77 @@ def _cmd_analytic_demo(a) -> int:
 
 
 def _cmd_paper(a) -> int:
-    from .paper import MESH_SIZE_RANGE, write_paper
+    from .paper import JOBS_RANGE, MESH_SIZE_RANGE, PARTS, write_paper
 
     lo, hi = MESH_SIZE_RANGE
     if not np.isfinite(a.mesh_size) or not lo < a.mesh_size <= hi:
         raise cm.ParameterError(f"--mesh-size must be in ({lo:g}, {hi:g}] m (got {a.mesh_size:g})")
+    parts = [p.strip() for p in a.parts.split(",")]
+    if not all(p in PARTS for p in parts) or len(set(parts)) != len(parts):
+        raise cm.ParameterError(f"--parts must be a comma-separated list of {', '.join(PARTS)} "
+                                f"(got '{a.parts}')")
+    jlo, jhi = JOBS_RANGE
+    if not jlo <= a.jobs <= jhi:
+        raise cm.ParameterError(f"--jobs must be in [{jlo}, {jhi}] (got {a.jobs})")
     out = _out_dir(a.out)
-    s = write_paper(out, parts=("static",), mesh_size=a.mesh_size, progress=not a.no_progress)["static"]
-    print(f"paper, static part (seed line, mesh {a.mesh_size:g} m, {s['timings']['total_s']:.1f} s): "
-          f"{', '.join(s['figures'] + s['files'])}, paper.json in {out}/")
+    doc = write_paper(out, parts=parts, mesh_size=a.mesh_size, progress=not a.no_progress,
+                      jobs=a.jobs, quick=a.quick)
 
     def fmt(v) -> str:
-        return "-" if v is None else ", ".join(map(str, v)) if isinstance(v, list) else f"{v:.5g}"
+        if v is None:
+            return "-"
+        if isinstance(v, list):
+            return ", ".join(map(str, v))
+        return str(v) if isinstance(v, (str, int)) else f"{v:.5g}"
 
-    print(f"  {'quantity':<30} {'ours':>10} {'paper':>10}  {'target':<24} ok")
-    for c in s["checks"]:
-        ok = "-" if c["pass"] is None else "yes" if c["pass"] else "NO"
-        print(f"  {c['quantity']:<30} {fmt(c['ours']):>10} {fmt(c['paper']):>10}  {c['target']:<24} {ok}")
+    def table(checks) -> None:
+        print(f"  {'quantity':<32} {'ours':>10} {'paper':>10}  {'target':<28} ok")
+        for c in checks:
+            ok = "-" if c["pass"] is None else "yes" if c["pass"] else "NO"
+            print(f"  {c['quantity']:<32} {fmt(c['ours']):>10} {fmt(c['paper']):>10}  {c['target']:<28} {ok}")
+
+    if "static" in parts:
+        s = doc["static"]
+        print(f"paper, static part (seed line, mesh {a.mesh_size:g} m, {s['timings']['total_s']:.1f} s): "
+              f"{', '.join(s['figures'] + s['files'])}, paper.json in {out}/")
+        table(s["checks"])
+    if "dynamic" in parts:
+        d = doc["dynamic"]
+        tm = d["timings"]
+        print(f"paper, dynamic part (seed line, mesh {a.mesh_size:g} m, {a.jobs} job(s)"
+              f"{', quick' if a.quick else ''}, {tm['total_s']:.1f} s): {', '.join(d['figures'])}, "
+              f"paper.json in {out}/")
+        f16 = d["fig16"]
+        print(f"  {'v [km/h]':>8} {'F_m [N]':>8} {'sigma FE':>9} {'ASM2 ours':>9} {'ASM2 paper':>10} "
+              f"{'FE/ASM2':>8} {'loss %':>7} {'window':>7} {'wall s':>7}")
+        for i, v in enumerate(f16["speed_kmh"]):
+            r = f16["fe_runs"][i]
+            wc = r.get("window_check") or {}
+            print(f"  {v:>8} {f16['F_mean_N'][i]:>8.1f} {fmt(f16['sigma_fe_N'][i]):>9} "
+                  f"{f16['sigma_asm2_N'][i]:>9.3f} {f16['sigma_asm2_paper_values_N'][i]:>10.3f} "
+                  f"{fmt(f16['ratio_fe_to_asm2'][i]):>8} {fmt(r.get('contact_loss_pct')):>7} "
+                  f"{'<1 %' if wc.get('under_1_pct') else '-':>7} {fmt(r.get('wall_s')):>7}")
+        print(f"  Figs 14-15 (span {fmt(d['settings']['fig15_span_m'][0])}-{fmt(d['settings']['fig15_span_m'][1])} m):")
+        print(f"  {'v [km/h]':>8} {'sigma_n FE':>10} {'sigma ASM2':>10} {'mean/F_m-1':>10} {'corr':>6} "
+              f"{'best shift m':>12} {'corr there':>10}")
+        for v, g in d["fig15"].items():
+            h = d["fig14"][v]
+            print(f"  {v:>8} {h['sigma_fe_from_harmonics_N']:>10.5g} {h['sigma_asm2_N']:>10.5g} "
+                  f"{g['mean_fe_rel_to_F_mean']:>10.2%} {fmt(g['correlation_fe_asm2']):>6} "
+                  f"{g['best_shift_m']:>12g} {fmt(g['correlation_at_best_shift']):>10}")
+        print(f"  Fig 18 (trailing pantograph, L = {fmt(d['settings']['separations_m'][0])}-"
+              f"{fmt(d['settings']['separations_m'][-1])} m, {len(d['settings']['separations_m'])} values):")
+        print(f"  {'v [km/h]':>8} {'mean FE':>9} {'mean ASM2':>9} {'FE/ASM2':>8} {'corr':>6} "
+              f"{'L min FE':>8} {'L min ASM2':>10}")
+        for v, g in d["fig18"].items():
+            fe = [s for s in g["sigma_fe_trailing_N"] if s is not None]
+            print(f"  {v:>8} {fmt(float(np.mean(fe)) if fe else None):>9} {float(np.mean(g['sigma_asm2_N'])):>9.5g} "
+                  f"{fmt(g['mean_ratio_fe_to_asm2']):>8} {fmt(g['correlation_fe_asm2']):>6} "
+                  f"{fmt(g['fe_L_of_min_sigma_m']):>8} {fmt(g['asm2_L_of_min_sigma_at_fe_points_m']):>10}")
+        table(d["checks"])
+        print(f"  runs: {tm['runs_elapsed_s']:.0f} s elapsed on {a.jobs} job(s) (co-simulations "
+              f"{tm['cosim_wall_sum_s']:.0f} s, monolithic {tm['monolithic_wall_sum_s']:.0f} s of worker time; "
+              f"load average at start {tm['load_average_at_start'][0]:.2f})")
     return 0
 
 
@@ -425,11 +479,17 @@ def build_parser() -> argparse.ArgumentParser:
     ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
     ad.set_defaults(func=_cmd_analytic_demo)
 
-    pap = sub.add_parser("paper", help="the seed paper's FE figures (static part: Figs. 7, 8, 10-13, "
-                                       "Table 1) beside ASM2, PNG and paper.json")
+    pap = sub.add_parser("paper", help="the seed paper's FE figures beside ASM2 (static part: Figs. 7, 8, "
+                                       "10-13, Table 1; dynamic part: Figs. 14-16, 18), PNG and paper.json")
     pap.add_argument("--out", required=True, help="output folder")
+    pap.add_argument("--parts", default="static,dynamic", metavar="LIST",
+                     help="comma-separated parts to compute (default static,dynamic; others kept in paper.json)")
     pap.add_argument("--mesh-size", type=float, default=0.5, metavar="M",
                      help="FE element length [m], in (0, 5] (default 0.5)")
+    pap.add_argument("--jobs", type=int, default=2, metavar="N",
+                     help="worker processes for the dynamic part's FE runs (default 2)")
+    pap.add_argument("--quick", action="store_true",
+                     help="dynamic part: 3 speeds and 2 separations only (a check, not the figures)")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar")
     pap.set_defaults(func=_cmd_paper)
     return parser

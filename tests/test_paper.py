@@ -1,5 +1,6 @@
-"""`pcosim paper`, static part: the seed paper's FE figures (Figs. 7, 8, 10-13, Table 1) from our
-FE model against the paper's values and the targets (/work/shared/reference/catenary_seed.md)."""
+"""`pcosim paper`: the seed paper's FE figures from our FE model against the paper's values and the
+targets (/work/shared/reference/catenary_seed.md). Static part (Figs. 7, 8, 10-13, Table 1) by
+default; the dynamic part (Figs. 14-16, 18) in its quick mode is a slow test (about 3 min)."""
 import json
 
 import numpy as np
@@ -21,11 +22,11 @@ def run(capsys, *argv):
 
 @pytest.fixture(scope="module")
 def paper_run(tmp_path_factory):
-    """One run of the command at the default mesh (about 20 s); a result of another part is
-    already in paper.json, and must be kept."""
+    """One run of the command's static part at the default mesh (about 15 s); a result of
+    another part is already in paper.json, and must be kept."""
     out = tmp_path_factory.mktemp("paper")
     (out / "paper.json").write_text(json.dumps({"dynamic": {"marker": 1}}))
-    code = main(["paper", "--out", str(out), "--no-progress"])
+    code = main(["paper", "--out", str(out), "--parts", "static", "--no-progress"])
     return code, out, json.loads((out / "paper.json").read_text())
 
 
@@ -119,8 +120,16 @@ def test_height_spectrum_of_a_known_profile():
 
 def test_parts_hook_and_unknown_part(tmp_path):
     assert paper.PARTS["static"] is paper.paper_static
+    assert paper.PARTS["dynamic"] is paper.paper_dynamic
+    assert list(paper.PARTS) == ["static", "dynamic"]  # the order they run in
     with pytest.raises(cm.ParameterError, match="among"):
         paper.write_paper(tmp_path, parts=("dynamics",))
+    for jobs in (0, -1, 1.5, True, 65):
+        with pytest.raises(cm.ParameterError, match=r"jobs must be an integer in \[1, 64\]"):
+            paper.write_paper(tmp_path / "j", parts=("dynamic",), jobs=jobs)
+        with pytest.raises(cm.ParameterError, match="jobs must be"):
+            paper.paper_dynamic(tmp_path / "j", jobs=jobs)
+    assert not (tmp_path / "j").exists()
     with pytest.raises(cm.ParameterError, match=r"mesh_size must be in \(0, 5\] m \(got 0\)"):
         paper.paper_static(tmp_path, mesh_size=0.0)
 
@@ -144,3 +153,160 @@ def test_out_is_an_existing_file(tmp_path, capsys):
     f.write_text("x")
     code, _, err = run(capsys, "paper", "--out", str(f))
     assert code == 2 and "not a folder" in err and err.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- the dynamic part
+
+def test_command_defaults():
+    from orchestrator.cli import build_parser
+
+    a = build_parser().parse_args(["paper", "--out", "x"])
+    assert (a.parts, a.jobs, a.quick, a.mesh_size) == ("static,dynamic", 2, False, 0.5)
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--parts", "static,dynamics"], "--parts must be a comma-separated list of static, dynamic (got 'static,dynamics')"),
+    (["--parts", ""], "--parts must be a comma-separated list of static, dynamic (got '')"),
+    (["--parts", "static,static"], "--parts must be a comma-separated list"),
+    (["--jobs", "0"], "--jobs must be in [1, 64] (got 0)"),
+    (["--jobs", "-3"], "--jobs must be in [1, 64] (got -3)"),
+])
+def test_bad_parts_or_jobs_one_line_exit_2(tmp_path, capsys, argv, message):
+    code, out, err = run(capsys, "paper", "--out", str(tmp_path / "o"), *argv)
+    assert code == 2
+    assert message in err and err.startswith("pcosim: error: ")
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_jobs_not_an_integer_is_a_usage_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["paper", "--out", str(tmp_path / "o"), "--jobs", "two"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "invalid int value: 'two'" in err and err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_mean_force_is_eq41():
+    assert paper.mean_force(300.0) == pytest.approx(157.3)
+    assert paper.mean_force(np.array([200.0, 350.0])) == pytest.approx([108.8, 188.825])
+
+
+def test_harmonics_of_record_recovers_the_closed_form_with_its_phase_reference():
+    """The FE records are compared with ASM2 the way Figs. 14-15 do it: the closed form's
+    harmonics refer to x = v t from a support, the record's positions are absolute (supports at
+    multiples of 65 m). Sampled over the evaluation window, the closed form's own history
+    (Eq. 28) plus a start-up ring at a frequency that is no span harmonic gives back its
+    harmonics, and a record shifted by 1 m does not."""
+    from pantograph_model import LumpedPantograph, PantographParameters
+
+    prof = cm.harmonic_profile(65.0, {2: 1e-3, 7: 3e-3 * np.exp(0.7j), 8: 2e-3j}, mean=5.3, samples=1040)
+    v = 250 / 3.6
+    sr = cm.steady_contact_forces(prof, v, cm.SEED_ASM2, LumpedPantograph(PantographParameters()),
+                                  mean_force=135.0)
+    a, b = paper.DYNAMIC["window_m"]
+    x = np.arange(a, b, v * 1e-3)
+    ring = 5.0 * np.exp(-(x - a) / 400.0) * np.cos(2 * np.pi * 0.8 * (x - a) / v)
+    F = sr.time_history((x % 65.0) / v)[0] + ring
+    got, mean = paper.harmonics_of_record(x, F, 65.0, sr.n)
+    assert np.abs(sr.F[0]).max() > 5.0  # a real response
+    assert np.abs(got - sr.F[0]).max() < 0.01 * np.abs(sr.F[0]).max()
+    assert mean == pytest.approx(135.0, abs=0.05)
+    shifted, _ = paper.harmonics_of_record(x + 1.0, F, 65.0, sr.n)
+    assert np.abs(shifted - sr.F[0]).max() > 0.2 * np.abs(sr.F[0]).max()
+
+
+DYN_FIGURES = ["fig14_harmonics.png", "fig15_time_history.png", "fig16_sigma_vs_speed.png",
+               "fig18_sigma_vs_separation.png"]
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """``pcosim paper --parts static,dynamic --quick``: 3 co-simulations (200, 300, 350 km/h)
+    and 4 monolithic two-pantograph runs (300, 350 km/h; L = 20, 60 m) on 2 processes, about
+    3 min."""
+    out = tmp_path_factory.mktemp("paper_quick")
+    code = main(["paper", "--out", str(out), "--parts", "static,dynamic", "--quick", "--jobs", "2",
+                 "--no-progress"])
+    return code, out, json.loads((out / "paper.json").read_text())
+
+
+@pytest.mark.slow
+def test_quick_dynamic_part_writes_its_figures_and_keys(quick_run, capsys):
+    code, out, doc = quick_run
+    assert code == 0
+    d = doc["dynamic"]
+    assert d["figures"] == DYN_FIGURES
+    for f in DYN_FIGURES:
+        assert (out / f).stat().st_size > 10_000
+    assert doc["static"]["pass"]
+    for key in ("fig14", "fig15", "fig16", "fig18", "fig18_asm2_separation_m", "settings", "timings", "checks"):
+        assert key in d
+    s = d["settings"]
+    assert s["quick"] and s["speeds_kmh"] == [200, 300, 350] and s["detail_speeds_kmh"] == [200, 300, 350]
+    assert s["separations_m"] == [20.0, 60.0] and s["separation_speeds_kmh"] == [300, 350]
+    assert sorted(d["fig14"]) == sorted(d["fig15"]) == ["200", "300", "350"]
+    assert sorted(d["fig18"]) == ["300", "350"]
+    # ASM2 uses the static part's k and mu of the same run
+    st = doc["static"]
+    assert s["asm2_ours"]["k_N_per_m2"] == st["fig7"]["k_N_per_m2"]
+    assert s["asm2_ours"]["mu_kg_per_m"] == st["table1"]["10-40"]["mu_kg_per_m"]
+    assert "static part" in s["asm2_ours"]["source"]
+    assert d["pass"]
+
+
+@pytest.mark.slow
+def test_quick_fe_sigma_against_asm2(quick_run):
+    """Fig. 16: every co-simulation completed, its sigma positive and within a factor 2 of
+    ASM2's (our k, mu); the evaluation window long enough (sigma moves < 1 % per span left
+    out); the mean force F_m of Eq. 41 on both the catenary and the pantograph."""
+    f16 = quick_run[2]["dynamic"]["fig16"]
+    for v, s_fe, s_a, Fm, r in zip(f16["speed_kmh"], f16["sigma_fe_N"], f16["sigma_asm2_N"],
+                                   f16["F_mean_N"], f16["fe_runs"]):
+        assert r["status"] == "completed", r
+        assert Fm == pytest.approx(0.00097 * v**2 + 70)
+        assert r["F_mean_N"] == pytest.approx(Fm)
+        assert s_fe > 0 and 0.5 < s_fe / s_a < 2.0, (v, s_fe, s_a)
+        assert r["window_check"]["under_1_pct"]
+        assert r["simulated_s"] == pytest.approx((1820 - 130) / (v / 3.6), abs=1e-3)
+        assert r["mean"] == pytest.approx(Fm, rel=0.03)
+    assert len(f16["asm2_dense"]["speed_kmh"]) == 151
+
+
+@pytest.mark.slow
+def test_quick_harmonics_and_history(quick_run):
+    """Figs. 14-15: the FE harmonics give back the time-domain sigma (the 20 Hz low-pass
+    attenuates the top harmonics a little); the low-passed history over the last span has the
+    mean F_m within 2 %; the ASM2 history has the closed form's sigma."""
+    d = quick_run[2]["dynamic"]
+    for v in ("200", "300", "350"):
+        h, g = d["fig14"][v], d["fig15"][v]
+        assert h["sigma_fe_from_harmonics_N"] == pytest.approx(h["sigma_fe_time_domain_N"], rel=0.1)
+        assert len(h["n"]) == len(h["amplitude_fe_N"]) == len(h["amplitude_asm2_N"])
+        assert max(h["frequency_hz"]) < 20.0
+        assert g["span_start_m"] == 1560.0
+        assert min(g["x_from_support_m"]) >= 0 and max(g["x_from_support_m"]) < 65.0
+        assert abs(g["mean_fe_rel_to_F_mean"]) < 0.02
+        assert np.mean(g["F_fe_N"]) == pytest.approx(g["F_mean_N"], rel=0.02)
+        F_a = np.array(g["F_asm2_N"][:-1])  # one period without the repeated end point
+        assert F_a.std() == pytest.approx(h["sigma_asm2_N"], rel=0.01)
+
+
+@pytest.mark.slow
+def test_quick_separation_runs(quick_run):
+    """Fig. 18 (monolithic solver): the trailing pantograph's sigma positive and within a
+    factor 3 of ASM2's, its mean force F_m; at L = 60 m the leading one's sigma is within 15 %
+    of the single co-simulation at the same speed (a cross-check of the two FE solvers; at
+    L = 20 m the trailing pantograph disturbs the leading one strongly, in ASM2 too: measured
+    FE 34.6 vs 25.3 N single at 300 km/h, ASM2 38.3 vs 24.3 N)."""
+    d = quick_run[2]["dynamic"]
+    single = dict(zip(d["fig16"]["speed_kmh"], d["fig16"]["sigma_fe_N"]))
+    for v, g in d["fig18"].items():
+        assert len(g["sigma_asm2_dense_N"]) == len(d["fig18_asm2_separation_m"]) == 391
+        assert g["separation_m"] == [20.0, 60.0]
+        for s2, a2, r in zip(g["sigma_fe_trailing_N"], g["sigma_asm2_N"], g["runs"]):
+            assert r["status"] == "completed"
+            assert s2 > 0 and 1 / 3 < s2 / a2 < 3.0
+            assert r["mean_trailing_N"] == pytest.approx(g["F_mean_N"], rel=0.03)
+        assert g["sigma_fe_leading_N"][1] == pytest.approx(single[int(v)], rel=0.15)
+        assert g["sigma_asm2_leading_N"][0] > 1.3 * g["sigma_asm2_single_N"]  # L = 20 m
