@@ -6,6 +6,8 @@
     pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
     pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
     pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
+    pcosim fe static --design D --out DIR      initial configuration and k_z of a catenary design
+    pcosim paper --out DIR                     the seed paper's FE figures beside ASM2
 
 Bad input ends with a one-line message naming the parameter, its value and the valid
 range, and exit status 2.
@@ -337,6 +339,19 @@ def _cmd_analytic_demo(a) -> int:
     return 0
 
 
+def _cmd_fe_static(a) -> int:
+    from .fe_static_cli import fe_static
+    out = _out_dir(a.out)
+    s = fe_static(a.design, out, a.mesh_size)
+    k = s["kz"]
+    print(f"design '{s['design']}' ({s['spans']} spans of {s['span_length_m']:g} m, {s['n_dof']} dofs): "
+          f"k_z mean {k['mean_N_per_m']:.1f} N/m ({k['min_N_per_m']:.1f}-{k['max_N_per_m']:.1f}), "
+          f"ASM2 k = {k['asm2_k_N_per_m2']:.3f} N/m2; z0 {s['z0']['min_m']:.4f}-{s['z0']['max_m']:.4f} m"
+          + (f"; droppers in tension (min {s['dropper_tension_min_N']:.1f} N)" if "dropper_tension_min_N" in s else ""))
+    print(f"  wrote {', '.join(s['files'])} to {out}")
+    return 0
+
+
 def _cmd_paper(a) -> int:
     from .paper import JOBS_RANGE, MESH_SIZE_RANGE, PARTS, write_paper
 
@@ -478,6 +493,17 @@ def build_parser() -> argparse.ArgumentParser:
     ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
     ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
     ad.set_defaults(func=_cmd_analytic_demo)
+
+    fe = sub.add_parser("fe", help="finite-element catenary analyses")
+    fsub = fe.add_subparsers(dest="fe_command", required=True, metavar="SUBCOMMAND")
+    fst = fsub.add_parser("static", help="initial configuration (z0 profile, wire shapes, droppers) and "
+                                         "k_z of a design, CSV/TXT, PNG and fe_static.json")
+    fst.add_argument("--design", default="seed", help="a preset (seed, uniform_string, en50318_2002) or a "
+                                                       "design TOML file (default seed)")
+    fst.add_argument("--out", required=True, help="output folder")
+    fst.add_argument("--mesh-size", type=float, default=0.5, metavar="M",
+                     help="largest element length [m], in [0.01, 5] (default 0.5)")
+    fst.set_defaults(func=_cmd_fe_static)
 
     pap = sub.add_parser("paper", help="the seed paper's FE figures beside ASM2 (static part: Figs. 7, 8, "
                                        "10-13, Table 1; dynamic part: Figs. 14-16, 18), PNG and paper.json")

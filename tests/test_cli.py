@@ -160,3 +160,30 @@ def test_usage_errors_one_line_exit_2(argv, capsys):
         main(argv)
     err = capsys.readouterr().err
     assert exc.value.code == 2 and err.count("\n") == 1 and "--help" in err
+
+
+def test_fe_static_writes_the_configuration_and_kz(tmp_path, capsys):
+    """pcosim fe static: the seed line's k_z mean within 2 % of the paper's 2538.7 N/m, the
+    z0 profile readable by the closed form, droppers in tension; the uniform string's k
+    comes back as the design's 51.15 N/m^2 (Eq. 32 inverted)."""
+    assert main(["fe", "static", "--out", str(tmp_path / "seed")]) == 0
+    s = json.loads((tmp_path / "seed" / "fe_static.json").read_text())
+    assert s["kz"]["mean_N_per_m"] == pytest.approx(2538.7, rel=0.02)
+    assert s["dropper_tension_min_N"] > 0 and s["z0"]["largest_harmonics"] == [8, 7]
+    prof = cm.read_profile(tmp_path / "seed" / "z0_profile.txt")
+    assert prof.span_length == pytest.approx(65.0) and 5.29 < prof.z.min() < prof.z.max() <= 5.3 + 1e-5
+    for f in ("kz.csv", "wires.csv", "stitch_wires.csv", "droppers.csv", "fe_static.png"):
+        assert (tmp_path / "seed" / f).is_file()
+    assert main(["fe", "static", "--design", "uniform_string", "--out", str(tmp_path / "us")]) == 0
+    s = json.loads((tmp_path / "us" / "fe_static.json").read_text())
+    assert s["kz"]["asm2_k_N_per_m2"] == pytest.approx(51.15, rel=1e-9)
+
+
+@pytest.mark.parametrize("args, msg", [
+    (["--mesh-size", "0"], "--mesh-size must be in [0.01, 5] m (got 0)"),
+    (["--design", "nope"], "unknown design preset 'nope'"),
+])
+def test_fe_static_bad_input(tmp_path, capsys, args, msg):
+    assert main(["fe", "static", "--out", str(tmp_path)] + args) == 2
+    err = capsys.readouterr().err.strip()
+    assert msg in err and err.count("\n") == 0
