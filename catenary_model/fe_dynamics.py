@@ -44,6 +44,8 @@ class _BandedSPD:
         from scipy.linalg.lapack import dpbtrs
         self._dpbtrs = dpbtrs
         self._cholesky_banded = cholesky_banded
+        from scipy.linalg.blas import dtbsv
+        self._dtbsv = dtbsv
         self._windows: dict = {}
 
     def solve(self, b):
@@ -51,6 +53,16 @@ class _BandedSPD:
         if info != 0:
             raise StepError(f"banded solve failed (LAPACK info {info})")
         return x
+
+    def local_solve_factor(self, b: np.ndarray, i0: int, i1: int, j0: int | None = None) -> np.ndarray:
+        """K^-1 b on dofs [i0, i1) through the global factor, for b zero outside [j0, i1)
+        (j0 >= i0, default i0): the forward solve from j0 is exact (the factor is lower
+        triangular), and both solves are cut at i1 and the backward one at i0, exact to
+        the decay of the inverse over the margins (as :meth:`local_solve`)."""
+        j0 = i0 if j0 is None else j0
+        x = np.zeros(i1 - i0)
+        x[j0 - i0:] = self._dtbsv(self.bw, self._cb[:, j0:i1], b[j0 - i0:], lower=1, trans=0)
+        return self._dtbsv(self.bw, self._cb[:, i0:i1], x, lower=1, trans=1)
 
     def local_solve(self, b: np.ndarray, i0: int, i1: int) -> np.ndarray:
         """The solve restricted to dofs [i0, i1) (b: the right-hand side there, zero outside;
@@ -285,25 +297,33 @@ class FEDynamics(TimeStepper):
         e0 = self._elongation(u_base)
         T_base = self._T0 - k * (e0 + bR * (c_v * e0 - self._elongation(self._vhat)))
         T_unit = np.zeros((self._T0.size, len(units)))
-        ci, ti = self._dd[:, 0], self._dd[:, 1]
+        dx = self.model.config.dropper_x  # increasing
+        xdof = self.model.dof_x
         for j, (i0, i1, z) in enumerate(units):
+            a = int(np.searchsorted(dx, xdof[i0], side="left"))
+            b = int(np.searchsorted(dx, xdof[i1 - 1], side="right"))
+            if b <= a:
+                continue
+            ci, ti = self._dd[a:b, 0], self._dd[a:b, 1]
+
             def at(d):
                 ok = (d >= i0) & (d < i1)
                 return np.where(ok, z[np.clip(d - i0, 0, z.size - 1)], 0.0)
-            e = at(ci) - at(ti)
-            T_unit[:, j] = -k * (1 + bR * c_v) * e
+            T_unit[a:b, j] = -k[a:b] * (1 + bR * c_v) * (at(ci) - at(ti))
         return T_base, T_unit
 
     def unit_response(self, x1: float, x0: float, w1: float, w0: float):
         """K_eff^-1 (w1 N(x1) + w0 N(x0)) on the dofs near x0, x1: (i0, i1, values)."""
         i0, i1 = self._window_range(min(x0, x1), max(x0, x1))
         g = np.zeros(i1 - i0)
+        first = i1
         for x, w in ((x1, w1), (x0, w0)):
             if w != 0.0:
                 dofs, N = self._element(x)
                 ok = dofs >= 0
                 np.add.at(g, dofs[ok] - i0, w * N[ok])
-        return i0, i1, self._lu.local_solve(g, i0, i1)
+                first = min(first, int(dofs[ok].min()))
+        return i0, i1, self._lu.local_solve_factor(g, i0, i1, j0=first)
 
     def _window_range(self, xa: float, xb: float) -> tuple[int, int]:
         dx = self.model.dof_x
