@@ -34,6 +34,8 @@ import scipy.sparse.linalg as spla
 import catenary_model as cm
 from catenary_model.fe_model import DEFAULT_MESH_SIZE
 
+from .stats import harmonics_of_record
+
 __all__ = ["PAPER", "PARTS", "DYNAMIC", "paper_static", "paper_dynamic", "write_paper", "mean_force",
            "harmonics_of_record", "asm2_fit", "cosim_case", "monolithic_case", "run_cases", "middle_span_nodes",
            "span_mean", "string_deflection", "fe_point_deflection", "wavelength_sweep",
@@ -525,19 +527,6 @@ JOBS_RANGE = (1, 64)
 def mean_force(v_kmh):
     """The largest mean contact force allowed, F_m = 0.00097 v^2 + 70 [N], v in km/h (Eq. 41)."""
     return 0.00097 * np.asarray(v_kmh, dtype=float) ** 2 + 70.0
-
-
-def harmonics_of_record(x, F, span, n):
-    """Amplitudes of exp(i 2 pi n x / span) in F(x) (x: contact position), by least squares
-    weighted with a Hann window: what is not a harmonic of the span (the decaying ring of the
-    start-up near the moving-frame resonance) then leaks into them by orders of magnitude less.
-    Returns (complex amplitudes F_n, the mean). (The same as tests/_steady_check.py.)"""
-    cols = [np.ones_like(x)]
-    for k in n:
-        cols += [np.cos(2 * np.pi * k * x / span), np.sin(2 * np.pi * k * x / span)]
-    w = np.sqrt(np.hanning(x.size) + 1e-12)
-    coef = np.linalg.lstsq(np.column_stack(cols) * w[:, None], F * w, rcond=None)[0]
-    return coef[1::2] - 1j * coef[2::2], coef[0]
 
 
 def asm2_fit(model, progress: bool = True) -> dict:

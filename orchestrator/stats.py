@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
-__all__ = ["lowpass", "en50317_statistics", "window_max", "window_sensitivity"]
+__all__ = ["lowpass", "en50317_statistics", "window_max", "window_sensitivity", "harmonics_of_record"]
 
 
 def lowpass(t: np.ndarray, F: np.ndarray, cutoff_hz: float = 20.0) -> np.ndarray:
@@ -77,3 +77,16 @@ def window_sensitivity(t, F, x, start: float, end: float | None, span_length: fl
         out[key + "_pct"] = 100.0 * (s / base - 1.0)
     out["under_1_pct"] = all(abs(v) < 1.0 for k, v in out.items() if k.endswith("_pct"))
     return out
+
+
+def harmonics_of_record(x, F, span, n):
+    """Amplitudes of exp(i 2 pi n x / span) in F(x) (x: contact position), by least squares
+    weighted with a Hann window: what is not a harmonic of the span (the decaying ring of the
+    start-up near the moving-frame resonance) then leaks into them by orders of magnitude less.
+    Returns (complex amplitudes F_n, the mean)."""
+    cols = [np.ones_like(x)]
+    for k in n:
+        cols += [np.cos(2 * np.pi * k * x / span), np.sin(2 * np.pi * k * x / span)]
+    w = np.sqrt(np.hanning(x.size) + 1e-12)
+    coef = np.linalg.lstsq(np.column_stack(cols) * w[:, None], F * w, rcond=None)[0]
+    return coef[1::2] - 1j * coef[2::2], coef[0]

@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 
 import catenary_model as cm
+from orchestrator.stats import harmonics_of_record  # noqa: F401 (used here and by the tests)
 from pantograph_model import LumpedPantograph, PantographParameters
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "fmus"))
@@ -16,18 +17,6 @@ def scenario_profile(sc):
     amps = parse_harmonics(p["z0_harmonics"])
     return cm.harmonic_profile(p.get("span_length", 65.0), amps, mean=p.get("z0_mean", 5.3),
                                samples=max(520, 4 * max(amps) + 8))
-
-
-def harmonics_of_record(x, F, span, n):
-    """Amplitudes of exp(i 2 pi n x / span) in F(x) (x: contact position), by least squares
-    weighted with a Hann window: what is not a harmonic of the span (the decaying ring of the
-    start-up near the moving-frame resonance) then leaks into them by orders of magnitude less."""
-    cols = [np.ones_like(x)]
-    for k in n:
-        cols += [np.cos(2 * np.pi * k * x / span), np.sin(2 * np.pi * k * x / span)]
-    w = np.sqrt(np.hanning(x.size) + 1e-12)
-    coef = np.linalg.lstsq(np.column_stack(cols) * w[:, None], F * w, rcond=None)[0]
-    return coef[1::2] - 1j * coef[2::2], coef[0]
 
 
 def compare(result, pantograph=None, t_start=None):
