@@ -13,8 +13,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from orchestrator.build import REPO_ROOT, build_fmus
 from orchestrator.fmi import FmuInstance
 from orchestrator.run import run_scenario

@@ -15,7 +15,6 @@ contact points.
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from pantograph_model.stepping import StepError, TimeStepper
@@ -39,14 +38,11 @@ class _BandedSPD:
         ab[A.row[low] - A.col[low], A.col[low]] += A.data[low]
         self.bw = bw
         self.n = A.shape[0]
-        self._ab = ab
         self._cb = np.asfortranarray(cholesky_banded(ab, lower=True))
         from scipy.linalg.lapack import dpbtrs
         self._dpbtrs = dpbtrs
-        self._cholesky_banded = cholesky_banded
         from scipy.linalg.blas import dtbsv
         self._dtbsv = dtbsv
-        self._windows: dict = {}
 
     def solve(self, b):
         x, info = self._dpbtrs(self._cb, b, lower=1)
@@ -54,35 +50,16 @@ class _BandedSPD:
             raise StepError(f"banded solve failed (LAPACK info {info})")
         return x
 
-    def local_solve_factor(self, b: np.ndarray, i0: int, i1: int, j0: int | None = None) -> np.ndarray:
-        """K^-1 b on dofs [i0, i1) through the global factor, for b zero outside [j0, i1)
-        (j0 >= i0, default i0): the forward solve from j0 is exact (the factor is lower
-        triangular), and both solves are cut at i1 and the backward one at i0, exact to
-        the decay of the inverse over the margins (as :meth:`local_solve`)."""
+    def local_solve(self, b: np.ndarray, i0: int, i1: int, j0: int | None = None) -> np.ndarray:
+        """A^-1 b on dofs [i0, i1) through the global factor, for b (given on [i0, i1)) zero
+        outside [j0, i1) (j0 >= i0, default i0): the forward solve from j0 is exact (the
+        factor is lower triangular); both solves are cut at i1 and the backward one at i0,
+        exact to the decay of A^-1 over the margins, which for the HHT matrix is a few
+        elements (the mass term dominates it; see FEDynamics.window)."""
         j0 = i0 if j0 is None else j0
         x = np.zeros(i1 - i0)
         x[j0 - i0:] = self._dtbsv(self.bw, self._cb[:, j0:i1], b[j0 - i0:], lower=1, trans=0)
         return self._dtbsv(self.bw, self._cb[:, i0:i1], x, lower=1, trans=1)
-
-    def local_solve(self, b: np.ndarray, i0: int, i1: int) -> np.ndarray:
-        """The solve restricted to dofs [i0, i1) (b: the right-hand side there, zero outside;
-        the solution taken as zero outside): exact to the decay of A^-1 over the margin, which
-        for the HHT matrix is a few elements (the mass term dominates it; see
-        FEDynamics.window). The factors of the last few windows are kept."""
-        cb = self._windows.get((i0, i1))
-        if cb is None:
-            sub = self._ab[:, i0:i1].copy()
-            m = i1 - i0
-            for k in range(1, self.bw + 1):  # couplings to rows past the window
-                sub[k, max(m - k, 0):] = 0.0
-            cb = np.asfortranarray(self._cholesky_banded(sub, lower=True))
-            if len(self._windows) > 16:
-                self._windows.clear()
-            self._windows[(i0, i1)] = cb
-        x, info = self._dpbtrs(cb, b, lower=1)
-        if info != 0:
-            raise StepError(f"banded solve failed (LAPACK info {info})")
-        return x
 
 
 #: The paper's HHT constants (Appendix A).
@@ -163,7 +140,7 @@ class FEDynamics(TimeStepper):
                 col[ci - i0] += 1.0
             if ti >= 0:
                 col[ti - i0] -= 1.0
-            self._Zloc.append((i0, i1, self._lu.local_solve(col, i0, i1)))
+            self._Zloc.append((i0, i1, self._lu.local_solve(col, i0, i1, j0=int(d.min()))))
         self._base_cache = None
         # state: static equilibrium under the initial forces at the start positions
         F0 = np.zeros(n) if initial_forces is None else np.asarray(initial_forces, dtype=float)[:n]
@@ -254,7 +231,7 @@ class FEDynamics(TimeStepper):
                 self._commit(self._add_units(u_base, units, F), self.slack)
                 return
         u0 = self._add_units(u_base, units, F)
-        u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, None, s))
+        u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, s))
         self._commit(u_new, slack)
 
     @staticmethod
@@ -323,7 +300,7 @@ class FEDynamics(TimeStepper):
                 ok = dofs >= 0
                 np.add.at(g, dofs[ok] - i0, w * N[ok])
                 first = min(first, int(dofs[ok].min()))
-        return i0, i1, self._lu.local_solve_factor(g, i0, i1, j0=first)
+        return i0, i1, self._lu.local_solve(g, i0, i1, j0=first)
 
     def _window_range(self, xa: float, xb: float) -> tuple[int, int]:
         dx = self.model.dof_x
@@ -454,7 +431,7 @@ class FEDynamics(TimeStepper):
         A = np.eye(S.size) - (self.c_k * k)[:, None] * BtZ
         return self._z_add(z, S, np.linalg.solve(A, self.c_k * k * self._bt(z, S)))
 
-    def _with_slack(self, u0, rhs, slack):
+    def _with_slack(self, u0, slack):
         """Solve the step with the droppers in ``slack`` (at t_n+1) taken out: their stiffness
         leaves K_eff (Woodbury on the precomputed local columns K_eff^-1 b_j), and so do their
         stiffness-proportional damping on the predictor and their static tension (which pulled

@@ -86,7 +86,6 @@ class FEMonolithic(TimeStepper):
         t0, t1 = self.time, self.time + dt
         # catenary: the t_n part of the contact loads, and a unit load at each contact point
         u_a0 = c._base_solve(-a * c._load(t0, self._F))
-        rhs = None
         units = [c.unit_response(xb, xa, 1 + a, 0.0)  # K_eff^-1 of (1 + alpha) N_i: local windows
                  for xa, xb in zip(self.positions(t0), self.positions(t1))]
         # pantographs: HHT predictors; the head force -(F - F_s) enters as (1+a) at t_n+1, -a at t_n
@@ -117,7 +116,7 @@ class FEMonolithic(TimeStepper):
         found = {}
 
         def solve(slack):
-            u_a = c._with_slack(u_a0, rhs, slack)
+            u_a = c._with_slack(u_a0, slack)
             if slack.any():  # the responses through the slack droppers' Woodbury correction
                 Zs = [(0, c.model.n_dof, c._woodbury(full(un), slack)) for un in units]
             else:

@@ -1,6 +1,4 @@
 """Catenary design files (issue 4, point 1): presets load, values check, errors name the key."""
-import math
-
 import pytest
 
 from catenary_model.design import PRESETS, DesignError, design_from_dict, load_design

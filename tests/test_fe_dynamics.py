@@ -3,7 +3,6 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import scipy.sparse.linalg as spla
 
 from catenary_model.design import Damping, load_design
 from catenary_model.fe_dynamics import FEDynamics

@@ -1,13 +1,11 @@
 """The co-simulation master through fmpy: validation, runs checked against the closed form,
 a drop-in pantograph, faults and interruption."""
 import json
-import os
 import signal
 import subprocess
 import sys
 import textwrap
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
