@@ -2,7 +2,7 @@
 
     python benchmarks/analytic_speed.py
 
-Targets (issue 2): a sigma-vs-speed curve of 50 speeds x 20 harmonics "well under a second".
+Targets: a sigma-vs-speed curve of 50 speeds x 20 harmonics "well under a second".
 """
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
     python benchmarks/cosim_speed.py [--quick]
 
-Target (issue 3): the two-pantograph ASM2 scenario at least 20 times faster than real time.
+Target: the two-pantograph ASM2 scenario at least 20 times faster than real time.
 Also: the cost of one FMU call of each kind, through fmpy, for the FMUs of the scenarios.
 """
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
     python benchmarks/fe_speed.py [--mesh-size M] [--quick] [--cases c1,c2,...]
 
-Target (issue 4, point 9): the seed line (30 spans, 300 km/h, dt = 1 ms, the whole line) as
+Target: the seed line (30 spans, 300 km/h, dt = 1 ms, the whole line) as
 an iterative co-simulation with one pantograph at least as fast as real time on this 2-core
 machine (simulated seconds >= wall seconds). Also reported: two pantographs (L = 200 m),
 the monolithic in-process solver beside each (the cost of FMI and of the coupling

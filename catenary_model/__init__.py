@@ -1,33 +1,47 @@
-"""Closed-form analytical string models of the catenary, ASM1 and ASM2 (numpy/scipy only, no FMI).
+"""Models of the catenary (numpy/scipy only, no FMI). Three of them, one subpackage each:
 
-Equation numbers refer to the seed paper; see ``../shared/seed/NOTES.md`` for the clean
-restatement. Conventions: pantographs move in +x at speed v, xi = x - v t, point 1 leads at
-x = v t + L, point 2 trails at x = v t, a contact force F > 0 pushes the wire up.
+- :mod:`catenary_model.analytic` -- the closed-form string models ASM1 and ASM2: roots of the
+  dispersion polynomial, receptances, the steady contact forces of one or two pantographs
+  for a height profile, sigma, the optimal separations (the seed paper's Eqs. 2-52);
+- :mod:`catenary_model.realization` -- ASM2 in time: its moving-frame receptances fitted as
+  rational models with a delay and stepped exactly (:class:`ASM2Realization`);
+- :mod:`catenary_model.fe` -- the finite-element catenary: designs, the static initial
+  configuration, K and M, k_z, harmonic analyses, HHT-alpha dynamics with slackening
+  droppers (:class:`FEDynamics`) and the monolithic solver with the pantographs inside
+  (:class:`FEMonolithic`).
+
+The analytic names are re-exported here with the time-stepping and design entry points.
+Equation numbers refer to the seed paper. Conventions: pantographs move in +x at speed v,
+xi = x - v t, point 1 leads at x = v t + L, point 2 trails at x = v t, a contact force
+F > 0 pushes the wire up.
 """
-from ._checks import ParameterError
-from .dispersion import Poles, asm1_poles, dispersion_coefficients, labelled_poles, poles
-from .interference import (approximate_trailing_force, dynamic_stiffness, interference_coefficient,
-                           interference_phases, optimal_separations, wave_receptance_k2)
-from .parameters import (SEED_ASM2, ASM1Parameters, ASM2Parameters, critical_speed, kmh_to_ms,
-                         max_mean_contact_force, support_stiffness_from_vertical_stiffness,
-                         vertical_stiffness)
-from .profile import HeightProfile, ProfileError, harmonic_profile, read_profile, write_profile
-from .receptance import H11, H12, H21, displacement, receptances
-from .steady import (SteadyResult, contact_force_std, double_contact_forces, sigma_vs_speed,
-                     single_contact_force, steady_contact_forces)
-from .wavelength import fit_density, wavelength_v0
+from pantograph_model.base import InputError, ParameterError
 
-__all__ = [
-    "ParameterError", "ProfileError",
-    "ASM1Parameters", "ASM2Parameters", "SEED_ASM2",
-    "support_stiffness_from_vertical_stiffness", "vertical_stiffness", "critical_speed",
-    "max_mean_contact_force", "kmh_to_ms",
-    "dispersion_coefficients", "Poles", "poles", "labelled_poles", "asm1_poles",
-    "displacement", "H11", "H12", "H21", "receptances",
-    "HeightProfile", "harmonic_profile", "read_profile", "write_profile",
-    "single_contact_force", "double_contact_forces", "contact_force_std", "SteadyResult",
-    "steady_contact_forces", "sigma_vs_speed",
-    "dynamic_stiffness", "wave_receptance_k2", "interference_coefficient",
-    "approximate_trailing_force", "optimal_separations", "interference_phases",
-    "wavelength_v0", "fit_density",
-]
+from . import analytic, fe, realization
+from .analytic import (ASM1Parameters, ASM2Parameters, SEED_ASM2, support_stiffness_from_vertical_stiffness,
+                       vertical_stiffness, critical_speed, max_mean_contact_force, kmh_to_ms,
+                       dispersion_coefficients, Poles, poles, labelled_poles, asm1_poles, displacement, H11,
+                       H12, H21, receptances, ProfileError, HeightProfile, harmonic_profile, parse_harmonic,
+                       parse_harmonics, read_profile, write_profile, single_contact_force,
+                       double_contact_forces, contact_force_std, SteadyResult, steady_contact_forces,
+                       sigma_vs_speed, dynamic_stiffness, wave_receptance_k2, interference_coefficient,
+                       approximate_trailing_force, optimal_separations, interference_phases, wavelength_v0,
+                       fit_density)
+from .fe import (CatenaryDesign, DesignError, FEDynamics, FEModel, FEMonolithic, InitialConfiguration,
+                 assemble, initial_configuration, load_design)
+from .realization import ASM2Realization, fit_receptance
+
+__all__ = ["InputError", "ParameterError", "analytic", "realization", "fe",
+           "ASM1Parameters", "ASM2Parameters", "SEED_ASM2",
+           "support_stiffness_from_vertical_stiffness", "vertical_stiffness", "critical_speed",
+           "max_mean_contact_force", "kmh_to_ms", "dispersion_coefficients", "Poles", "poles",
+           "labelled_poles", "asm1_poles", "displacement", "H11", "H12", "H21", "receptances",
+           "ProfileError", "HeightProfile", "harmonic_profile", "parse_harmonic", "parse_harmonics",
+           "read_profile", "write_profile", "single_contact_force", "double_contact_forces",
+           "contact_force_std", "SteadyResult", "steady_contact_forces", "sigma_vs_speed",
+           "dynamic_stiffness", "wave_receptance_k2", "interference_coefficient",
+           "approximate_trailing_force", "optimal_separations", "interference_phases",
+           "wavelength_v0", "fit_density",
+           "ASM2Realization", "fit_receptance",
+           "CatenaryDesign", "DesignError", "load_design", "InitialConfiguration", "initial_configuration",
+           "FEModel", "assemble", "FEDynamics", "FEMonolithic"]

@@ -5,7 +5,7 @@ Inputs ``F_contact_1``, ``F_contact_2`` [N]; outputs the wire heights ``z_wire_1
 pantographs point 1 leads at ``x_start + v t + L`` and point 2 trails at ``x_start + v t``;
 with one, point 1 is at ``x_start + v t`` and the ``_2`` outputs repeat point 1.
 ``z_wire = z0(x) + w`` with z0 the initial height (a file or harmonics of a span) and ``w``
-from ``catenary_model.ASM2Realization`` (fitted receptances, exact in time), which starts at
+from ``catenary_model.realization.ASM2Realization`` (fitted receptances, exact in time), which starts at
 the steady deflection under ``F_mean``. This class only registers variables and delegates.
 """
 from __future__ import annotations
@@ -13,25 +13,29 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
+from catenary_model.analytic import SEED_ASM2
+from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
+from pantograph_model import SEED_UPLIFT
 from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, get_reals, hold_mode,
                                 pin_globals, register_table)
 
 _TABLE = CATENARY_INTERFACE + [
-    ("T", "parameter", "fixed", "N", "string tension", 31500.0),
-    ("k", "parameter", "fixed", "N/m2", "support stiffness per unit length", 51.15),
-    ("mu", "parameter", "fixed", "kg/m", "linear density", 1.4735),
-    ("alpha", "parameter", "fixed", "1/s", "mass-proportional Rayleigh coefficient", 0.0125),
-    ("beta", "parameter", "fixed", "s", "stiffness-proportional Rayleigh coefficient", 1e-4),
+    ("T", "parameter", "fixed", "N", "string tension", SEED_ASM2.T),
+    ("k", "parameter", "fixed", "N/m2", "support stiffness per unit length", SEED_ASM2.k),
+    ("mu", "parameter", "fixed", "kg/m", "linear density", SEED_ASM2.mu),
+    ("alpha", "parameter", "fixed", "1/s", "mass-proportional Rayleigh coefficient", SEED_ASM2.alpha),
+    ("beta", "parameter", "fixed", "s", "stiffness-proportional Rayleigh coefficient", SEED_ASM2.beta),
     ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
     ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
     ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
     ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 0.0),
-    ("F_mean", "parameter", "fixed", "N", "contact force the string is in steady equilibrium with at t = 0", 157.3),
+    ("F_mean", "parameter", "fixed", "N", "contact force the string is in steady equilibrium with at t = 0",
+     SEED_UPLIFT),
     ("z0_file", "parameter", "fixed", "",
      "initial contact-wire height over one span: file of 'x z' columns (empty: use z0_harmonics)", ""),
     ("z0_harmonics", "parameter", "fixed", "",
      "initial height as harmonics of the span: 'n:amplitude_mm[:phase_deg]' separated by commas", "7:3.0,8:2.5"),
-    ("span_length", "parameter", "fixed", "m", "span length for z0_harmonics", 65.0),
+    ("span_length", "parameter", "fixed", "m", "span length for z0_harmonics", DEFAULT_SPAN_LENGTH),
     ("z0_mean", "parameter", "fixed", "m", "mean initial height for z0_harmonics", 5.3),
     ("fit_tolerance", "parameter", "fixed", "", "target relative error of the fitted receptances, 0.5-20 Hz", 1e-3),
     ("input_interpolation", "parameter", "fixed", "",
@@ -40,25 +44,6 @@ _TABLE = CATENARY_INTERFACE + [
 ]
 
 _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2")}
-
-
-def parse_harmonics(text: str) -> dict:
-    """'7:3.0,8:2.5:90' -> {7: 3e-3 exp(0j), 8: 2.5e-3 exp(i pi/2)} (amplitudes in m)."""
-    out: dict = {}
-    for item in (s.strip() for s in text.split(",")):
-        if not item:
-            continue
-        parts = item.split(":")
-        try:
-            n, amp = int(parts[0]), float(parts[1]) * 1e-3
-            ph = np.deg2rad(float(parts[2])) if len(parts) > 2 else 0.0
-            if len(parts) > 3 or n < 1 or not np.isfinite(amp):
-                raise ValueError
-        except (ValueError, IndexError):
-            raise ValueError(f"parameter 'z0_harmonics' must be 'n:amplitude_mm[:phase_deg],...' "
-                             f"with n >= 1 (got {item!r})") from None
-        out[n] = out.get(n, 0) + amp * np.exp(1j * ph)
-    return out
 
 
 class CatenaryASM2(StateAndRealIO, Fmi2Slave):
@@ -95,7 +80,6 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
 
     def _build(self):
         import catenary_model as cm
-        from catenary_model.realization import ASM2Realization
         try:
             params = cm.ASM2Parameters(T=self.T, k=self.k, mu=self.mu, alpha=self.alpha, beta=self.beta)
             if self.n_pantographs not in (1, 2):
@@ -109,11 +93,14 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
             else:
                 if not self.span_length > 0:
                     raise ValueError(f"parameter 'span_length' must be > 0 (got {self.span_length:g})")
-                amps = parse_harmonics(self.z0_harmonics)
+                try:
+                    amps = cm.parse_harmonics(self.z0_harmonics)
+                except cm.ProfileError as exc:
+                    raise cm.ProfileError(f"parameter 'z0_harmonics' {exc}") from None
                 nmax = max(amps) if amps else 1
                 profile = cm.harmonic_profile(self.span_length, amps, mean=self.z0_mean,
                                               samples=max(520, 4 * nmax + 8))
-            self.model = ASM2Realization(params, self.speed, int(self.n_pantographs), self.L,
+            self.model = cm.ASM2Realization(params, self.speed, int(self.n_pantographs), self.L,
                                          mean_forces=(self.F_mean, self.F_mean),
                                          hold=hold_mode(self.input_interpolation),
                                          tol=self.fit_tolerance)

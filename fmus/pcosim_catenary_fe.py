@@ -6,7 +6,7 @@ largest steady-arm uplift at the moment, ``uplift_1`` and ``uplift_2`` (at the s
 nearest each contact point: their maxima over a run are each pantograph's maximum uplift),
 ``dropper_force_min`` and ``n_slack_droppers``. The design is a preset (seed, en50318_2002) or a
 design TOML file; the line starts in static equilibrium under ``F_mean`` at the contact
-points. The physics is ``catenary_model.fe_dynamics.FEDynamics`` (HHT-alpha, slack droppers);
+points. The physics is ``catenary_model.fe.FEDynamics`` (HHT-alpha, slack droppers);
 this class registers variables and delegates.
 """
 from __future__ import annotations
@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
+from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE
+from pantograph_model import SEED_UPLIFT
 from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, hold_mode, pin_globals,
                                 register_table)
 
@@ -29,9 +31,10 @@ _TABLE = CATENARY_INTERFACE + [
     ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
     ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
     ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 130.0),
-    ("F_mean", "parameter", "fixed", "N", "contact force the line is in static equilibrium with at t = 0", 157.3),
+    ("F_mean", "parameter", "fixed", "N", "contact force the line is in static equilibrium with at t = 0",
+     SEED_UPLIFT),
     ("mesh_size", "parameter", "fixed", "m",
-     "largest element length (0.5 m: sigma converged to 0.1 %, see catenary_model.fe_model)", 0.5),
+     f"largest element length, in [{MESH_SIZE_RANGE[0]:g}, {MESH_SIZE_RANGE[1]:g}] m", DEFAULT_MESH_SIZE),
     ("input_interpolation", "parameter", "fixed", "",
      "0: forces are held over a step (FMI default); 1 or 2: they are the values at the end of the step", 0),
 ]
@@ -55,8 +58,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self._derived_for = None
 
     def exit_initialization_mode(self):
-        from catenary_model.design import load_design
-        from catenary_model.fe_model import assemble
+        from catenary_model.fe import assemble, check_mesh_size, load_design
         try:
             if self.n_pantographs not in (1, 2):
                 raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")
@@ -64,8 +66,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
                 raise ValueError(f"parameter 'L' must be > 0 for two pantographs (got {self.L:g})")
             if not self.speed >= 0:
                 raise ValueError(f"parameter 'speed' must be >= 0 m/s (got {self.speed:g})")
-            if not 0.01 <= self.mesh_size <= 5.0:
-                raise ValueError(f"parameter 'mesh_size' must be in [0.01, 5] m (got {self.mesh_size:g})")
+            check_mesh_size(self.mesh_size, "parameter 'mesh_size'")
             design = load_design(self.design)
             self.fe = assemble(design, mesh_size=self.mesh_size)
             self._hold = hold_mode(self.input_interpolation)
@@ -81,7 +82,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         return (self.L, 0.0) if self.n_pantographs == 2 else (0.0,)
 
     def _make(self, h):
-        from catenary_model.fe_dynamics import FEDynamics
+        from catenary_model.fe import FEDynamics
         self.model = FEDynamics(self.fe, h=h, v=self.speed, x0=self.x_start, offsets=self._offsets(),
                                 initial_forces=[self.F_mean] * self.n_pantographs, hold=self._hold)
 
@@ -107,7 +108,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         near = [int(np.argmin(np.abs(xs - xi))) for xi in x]
         out = {"uplift_max": float(uplift.max()), "uplift_1": float(uplift[near[0]]),
                "uplift_2": float(uplift[near[-1]]), "dropper_force_min": 0.0, "n_slack_droppers": 0.0}
-        if m._T0.size:
+        if m.n_droppers:
             T = m.dropper_tension()
             taut = ~m.slack
             out["dropper_force_min"] = float(T[taut].min()) if taut.any() else 0.0
@@ -128,7 +129,6 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
             raise
         return True
-
 
 
 DERIVED = ("uplift_max", "uplift_1", "uplift_2", "dropper_force_min", "n_slack_droppers")

@@ -151,17 +151,17 @@ from pythonfmu import Fmi2Slave  # noqa: E402
 class LumpedPantographSlave(StateAndRealIO, Fmi2Slave):
     """Base of the lumped-pantograph FMUs: input ``z_wire``; outputs ``F_contact``, ``z_head``.
 
-    A subclass sets ``DEFAULTS`` (m, c, k tuples head first, k_h, F_static); its variables
-    ``m[i]``, ``c[i]``, ``k[i]``, ``k_h``, ``F_static`` are FMU parameters.
+    A subclass sets ``PARAMETERS`` (a ``pantograph_model.PantographParameters``: the start
+    values); its variables ``m[i]``, ``c[i]``, ``k[i]``, ``k_h``, ``F_static`` are FMU parameters.
     """
 
-    DEFAULTS: dict = {}
+    PARAMETERS = None
     TABLE: list = []
     DEPENDENCIES = {"F_contact": ["z_wire"], "z_head": []}
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        d = cls.DEFAULTS
+        d = cls.PARAMETERS.to_dict()
         n = len(d["m"])
         rows = [
             ("z_wire", "input", "continuous", "m", "contact-wire height at the head", 5.3),

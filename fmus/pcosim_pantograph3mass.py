@@ -2,16 +2,19 @@
 
 Input ``z_wire`` [m]; outputs ``F_contact`` [N] (> 0 pushes the pantograph down) and ``z_head``
 [m]. The head starts in static contact with the first wire height it is given, carrying
-exactly ``F_static``. The physics is ``pantograph_model.PantographDynamics``.
+exactly ``F_static``. The physics is ``pantograph_model.PantographDynamics``; the start
+values are ``pantograph_model.SEED_PANTOGRAPH`` with the uplift ``SEED_UPLIFT``.
 """
+from dataclasses import replace
+
+from pantograph_model import SEED_PANTOGRAPH, SEED_UPLIFT
 from pcosim_fmu_support import LumpedPantographSlave, pin_globals
 
 
 class Pantograph3Mass(LumpedPantographSlave):
     author = "pcosim"
     description = "3-mass pantograph (Table A.5 of the seed paper), penalty contact with loss of contact"
-    DEFAULTS = dict(m=(6.6, 5.8, 5.8), c=(0.0, 0.0, 70.0), k=(7000.0, 14100.0, 80.0),
-                    k_h=50_000.0, F_static=157.3)
+    PARAMETERS = replace(SEED_PANTOGRAPH, F_static=SEED_UPLIFT)
 
 
 pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)

@@ -1,7 +1,7 @@
 """Build the pcosim FMUs with pythonfmu (``pcosim build``), rebuilding only what changed.
 
-Each FMU bundles its script, ``pcosim_fmu_support.py`` and the physics packages it needs, so
-a host needs only Python with numpy and scipy. pythonfmu leaves units and most of the model
+Each FMU bundles its script, ``pcosim_fmu_support.py`` and the physics packages it needs
+(with their subpackages), so a host needs only Python with numpy and scipy. pythonfmu leaves units and most of the model
 structure out of modelDescription.xml; the build adds them from the FMU class's variable
 table: ``unit`` attributes with their ``UnitDefinitions``, ``Outputs`` with their direct
 dependencies and ``InitialUnknowns``. The result must pass ``fmpy.validation.validate_fmu``.
@@ -20,7 +20,10 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-__all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "REPO_ROOT"]
+from pantograph_model.base import InputError
+
+__all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "resolve_fmus",
+           "source_files", "REPO_ROOT"]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 FMU_SRC = REPO_ROOT / "fmus"
@@ -56,18 +59,22 @@ def _script(spec: FmuSpec) -> Path:
     return FMU_SRC / spec.script  # an absolute script path stays as it is
 
 
-def _sources(spec: FmuSpec) -> list[Path]:
+def source_files(spec: FmuSpec) -> list[Path]:
+    """Every file an FMU is built from: its script, the support module, this builder and
+    the bundled packages' Python and TOML files, in every subpackage."""
     files = [_script(spec), FMU_SRC / "pcosim_fmu_support.py", Path(__file__)]
     for pkg in spec.packages:
-        files += sorted((REPO_ROOT / pkg).glob("*.py")) + sorted((REPO_ROOT / pkg).glob("designs/*.toml"))
+        root = REPO_ROOT / pkg
+        files += sorted(f for f in root.rglob("*") if f.suffix in (".py", ".toml")
+                        and "__pycache__" not in f.parts)
     return files
 
 
 def _digest(spec: FmuSpec) -> str:
     import pythonfmu
     h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}".encode())
-    for f in _sources(spec):
-        h.update(f.name.encode())
+    for f in source_files(spec):
+        h.update(f.relative_to(REPO_ROOT).as_posix().encode() if f.is_relative_to(REPO_ROOT) else f.name.encode())
         h.update(f.read_bytes())
     return h.hexdigest()
 
@@ -172,6 +179,26 @@ def build_fmu(spec: FmuSpec, out_dir: Path, force: bool = False) -> tuple[Path, 
     return target, True
 
 
+def resolve_fmus(scenario, build_dir: Path | None = None) -> dict[str, Path]:
+    """{instance: FMU file} of a scenario: an instance's ``fmu`` is the name of a pcosim FMU
+    (built into ``build_dir`` if missing or out of date) or a path to any ``.fmu`` file
+    (relative to the scenario's folder)."""
+    from .scenario import ScenarioError
+
+    paths = {}
+    for inst in scenario.instances:
+        if inst.fmu in FMU_SPECS:
+            paths[inst.name] = build_fmus(build_dir, names=[inst.fmu], log=None)[inst.fmu]
+            continue
+        p = Path(inst.fmu)
+        p = p if p.is_absolute() else scenario.base_dir / p
+        if not p.is_file():
+            raise ScenarioError(f"instance '{inst.name}': FMU file '{p}' does not exist (give a path "
+                                f"or one of the built FMUs {sorted(FMU_SPECS)})")
+        paths[inst.name] = p
+    return paths
+
+
 def build_fmus(out_dir: str | Path | None = None, names=None, force: bool = False,
                validate: bool = True, log=print) -> dict[str, Path]:
     """Build (or reuse) the FMUs named (default: all) and validate them with fmpy."""
@@ -179,7 +206,7 @@ def build_fmus(out_dir: str | Path | None = None, names=None, force: bool = Fals
     names = list(FMU_SPECS) if names is None else list(names)
     unknown = [n for n in names if n not in FMU_SPECS]
     if unknown:
-        raise ValueError(f"unknown FMU(s) {unknown}; pcosim builds {list(FMU_SPECS)}")
+        raise InputError(f"unknown FMU(s) {unknown}; pcosim builds {list(FMU_SPECS)}")
     paths = {}
     for n in names:
         path, built = build_fmu(FMU_SPECS[n], out, force=force)

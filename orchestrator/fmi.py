@@ -7,6 +7,7 @@ attached to the errors raised.
 from __future__ import annotations
 
 import ctypes
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -16,7 +17,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE, fmi2FMUstate, fmi2Real, fmi2ValueReference)
 
-__all__ = ["FmuError", "Variable", "FmuInstance", "model_info"]
+from pantograph_model.base import InputError
+
+__all__ = ["FmuError", "FmuRefusedError", "Variable", "FmuInstance", "model_info"]
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
@@ -39,9 +42,11 @@ _CALLBACKS.allocateMemory = defaultCallbacks.allocateMemory
 _CALLBACKS.freeMemory = defaultCallbacks.freeMemory
 try:
     from fmpy.logging import addLoggerProxy
+except ImportError:  # pragma: no cover - an fmpy without its logging proxy
+    warnings.warn("fmpy has no logging proxy: FMU messages with format arguments arrive unformatted",
+                  RuntimeWarning, stacklevel=1)
+else:
     addLoggerProxy(ctypes.byref(_CALLBACKS))
-except Exception:  # pragma: no cover - fmpy without its logging proxy
-    pass
 
 
 class FmuError(RuntimeError):
@@ -52,6 +57,11 @@ class FmuError(RuntimeError):
         reason = messages[-1] if messages else "no message logged"
         at = f" at t = {time:.6g} s" if time is not None else ""
         super().__init__(f"instance '{instance}'{at}: {reason}")
+
+
+class FmuRefusedError(FmuError, InputError):
+    """An FMU refused its set-up: it could not be instantiated, or a parameter or the
+    initialisation with the given parameters failed (an error of the input, not of a run)."""
 
 
 @dataclass(frozen=True)
@@ -68,9 +78,12 @@ class Variable:
 
 @lru_cache(maxsize=32)
 def _extracted(path: str, mtime: float) -> tuple:
-    md = read_model_description(path)
+    try:
+        md = read_model_description(path)
+    except Exception as exc:  # fmpy raises many kinds for a file that is not an FMU
+        raise InputError(f"FMU file '{path}' cannot be read: {exc}".splitlines()[0]) from exc
     if md.coSimulation is None:
-        raise ValueError(f"'{path}' is not a co-simulation FMU")
+        raise InputError(f"'{path}' is not a co-simulation FMU")
     variables = {}
     for v in md.modelVariables:
         unit = v.unit or (v.declaredType.unit if v.declaredType is not None else "") or ""
@@ -83,7 +96,7 @@ def model_info(path: str | Path):
     """(model description, unzip folder, {name: Variable}) of an FMU file (cached)."""
     p = Path(path)
     if not p.is_file():
-        raise FileNotFoundError(f"FMU file '{p}' does not exist")
+        raise InputError(f"FMU file '{p}' does not exist")
     return _extracted(str(p.resolve()), p.stat().st_mtime)
 
 
@@ -100,9 +113,9 @@ class FmuInstance:
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         try:
             self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
-        except Exception:
-            raise FmuError(name, "instantiate", self.errors() or [f"the FMU '{self.path.name}' could "
-                                                                 "not be instantiated"]) from None
+        except Exception:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            raise FmuRefusedError(name, "instantiate", self.errors() or [f"the FMU '{self.path.name}' "
+                                                                        "could not be instantiated"]) from None
         self._do_step = self._raw("fmi2DoStep")
         if self.can_get_set_state:
             self._get_state = self._raw("fmi2GetFMUstate")
@@ -122,45 +135,49 @@ class FmuInstance:
                     out.append(text)
         return out
 
-    def _call(self, what, fn, *args, **kwargs):
+    def _call(self, what, fn, *args, error: type[FmuError] = FmuError, **kwargs):
         try:
             return fn(*args, **kwargs)
         except FMICallException as exc:
             self.failed = True
             errs = self.errors() or [str(exc)]
-            raise FmuError(self.name, what, errs, self.time) from None
+            raise error(self.name, what, errs, self.time) from None
 
     # -- variables ----------------------------------------------------------------------------
     def var(self, name: str) -> Variable:
         try:
             return self.variables[name]
         except KeyError:
-            raise KeyError(f"instance '{self.name}' has no variable '{name}'; its variables are "
-                           f"{sorted(self.variables)}") from None
+            raise FmuRefusedError(self.name, "variable", [f"no variable '{name}'; its variables are "
+                                                          f"{sorted(self.variables)}"]) from None
 
     def set_parameters(self, values: dict) -> None:
         """Set parameters by name, each with the type the FMU declares (before initialisation)."""
         for name, value in values.items():
             v = self.var(name)
             if v.causality not in ("parameter", "input"):
-                raise ValueError(f"instance '{self.name}': '{name}' is {v.causality}, not a parameter; "
-                                 f"parameters are {sorted(self.parameter_names())}")
+                raise FmuRefusedError(self.name, f"set {name}", [
+                    f"'{name}' is {v.causality}, not a parameter; parameters are "
+                    f"{sorted(self.parameter_names())}"])
+            what, refused = f"set {name}", FmuRefusedError
             try:
                 if v.type == "Real":
-                    self._call(f"set {name}", self.fmu.setReal, [v.vr], [float(value)])
+                    self._call(what, self.fmu.setReal, [v.vr], [float(value)], error=refused)
                 elif v.type == "Integer":
                     if float(value) != int(value):
                         raise ValueError
-                    self._call(f"set {name}", self.fmu.setInteger, [v.vr], [int(value)])
+                    self._call(what, self.fmu.setInteger, [v.vr], [int(value)], error=refused)
                 elif v.type == "Boolean":
                     if not isinstance(value, bool):
                         raise ValueError
-                    self._call(f"set {name}", self.fmu.setBoolean, [v.vr], [value])
+                    self._call(what, self.fmu.setBoolean, [v.vr], [value], error=refused)
                 else:
-                    self._call(f"set {name}", self.fmu.setString, [v.vr], [str(value)])
-            except (TypeError, ValueError):
-                raise ValueError(f"instance '{self.name}': parameter '{name}' must be a "
-                                 f"{v.type} (got {value!r})") from None
+                    self._call(what, self.fmu.setString, [v.vr], [str(value)], error=refused)
+            except (TypeError, ValueError) as exc:
+                if isinstance(exc, FmuError):
+                    raise
+                raise FmuRefusedError(self.name, what, [f"parameter '{name}' must be a {v.type} "
+                                                        f"(got {value!r})"]) from None
 
     def parameter_names(self) -> list[str]:
         return [n for n, v in self.variables.items() if v.causality == "parameter"]
@@ -190,11 +207,11 @@ class FmuInstance:
 
     # -- life cycle ---------------------------------------------------------------------------
     def enter_initialization(self, start_time: float = 0.0) -> None:
-        self._call("setupExperiment", self.fmu.setupExperiment, startTime=start_time)
-        self._call("enterInitializationMode", self.fmu.enterInitializationMode)
+        self._call("setupExperiment", self.fmu.setupExperiment, startTime=start_time, error=FmuRefusedError)
+        self._call("enterInitializationMode", self.fmu.enterInitializationMode, error=FmuRefusedError)
 
     def exit_initialization(self) -> None:
-        self._call("exitInitializationMode", self.fmu.exitInitializationMode)
+        self._call("exitInitializationMode", self.fmu.exitInitializationMode, error=FmuRefusedError)
 
     def _raw(self, fname: str):
         """The bare ctypes function (fmpy's wrapper adds Python work to every call)."""
@@ -235,5 +252,6 @@ class FmuInstance:
         for fn in (self.fmu.terminate, self.fmu.freeInstance):
             try:
                 fn()
-            except Exception:
-                pass
+            except FMICallException as exc:  # the run's results stand; say what went wrong
+                warnings.warn(f"instance '{self.name}': {fn.__name__} failed: "
+                              f"{(self.errors() or [str(exc)])[-1]}", RuntimeWarning, stacklevel=2)

@@ -1,4 +1,5 @@
-"""Run a scenario end to end: validate, initialise, step, record, summarise, plot.
+"""Run a scenario end to end: FMUs (built or found) -> validation -> execution with an
+algorithm and observers -> EN 50317 statistics -> files (results, summary, plot).
 
 ``run_scenario`` is what ``pcosim run SCENARIO --out DIR`` calls; it is as usable from Python.
 """
@@ -12,9 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .execution import Execution, Recorder, RunOutcome, make_algorithm, simulate, to_ticks
-from .stats import en50317_statistics, lowpass, window_max, window_sensitivity
-from .system import Scenario, ScenarioError, load_scenario
+from .algorithms import make_algorithm
+from .build import resolve_fmus
+from .execution import Execution, RunOutcome, simulate, to_ticks
+from .observers import ProgressBar, Recorder
+from .plots import contact_force_figure
+from .scenario import Scenario, ScenarioError, load_scenario
+from .stats import en50317_statistics, window_max, window_sensitivity
 
 __all__ = ["RunResult", "run_scenario"]
 
@@ -30,23 +35,6 @@ class RunResult:
     out_dir: Path | None
 
 
-def _progress_bar(total: int, enabled: bool):
-    if not enabled:
-        return None, lambda: None
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover
-        return None, lambda: None
-    bar = tqdm(total=total, unit="step", file=sys.stderr, mininterval=0.5, leave=False)
-    last = [0]
-
-    def update(k):
-        bar.update(k - last[0])
-        last[0] = k
-
-    return update, bar.close
-
-
 def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = None,
                  build_dir: str | Path | None = None, progress: bool | None = None,
                  algorithm: str | None = None, write_plots: bool = True) -> RunResult:
@@ -59,7 +47,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     if algorithm:
         sc = sc.with_run(algorithm=algorithm)
     t_setup = time.perf_counter()
-    paths = sc.validate(Path(build_dir) if build_dir else None)
+    paths = sc.validate(resolve_fmus(sc, Path(build_dir) if build_dir else None))
     step_ticks = to_ticks(sc.run.step, "[run] step")
     stop_ticks = to_ticks(sc.run.stop_time, "[run] stop_time")
     if stop_ticks % step_ticks:
@@ -71,18 +59,15 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         recorded += [r for r in (role.force, role.position, role.height, role.uplift) if r]
     recorded += [c.source for c in sc.connections]
     recorded += list(sc.record)
-    exe = Execution(sc, paths, algorithm, observed=recorded)
+    exe = Execution(sc, paths, observed=recorded)
     try:
-        exe.initialize()
+        algo = make_algorithm(sc.run, exe.names)
+        exe.initialize(algo)
         rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
-        algo = make_algorithm(sc, exe.names, algorithm)
         setup_time = time.perf_counter() - t_setup
         show = sys.stderr.isatty() if progress is None else progress
-        update, close = _progress_bar(n_steps, show and n_steps > 2000)
-        try:
-            outcome = simulate(exe, algo, rec, n_steps, update)
-        finally:
-            close()
+        observers = [rec] + ([ProgressBar(n_steps)] if show and n_steps > 2000 else [])
+        outcome = simulate(exe, algo, observers, n_steps)
     finally:
         exe.close()
     t = rec.times
@@ -133,44 +118,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
                    header=",".join(cols), comments="", fmt="%.10g")
         summary["files"] = ["results.npz", "results.csv", "summary.json"]
         if write_plots and t.size > 8 and sc.pantographs:
-            summary["files"] += _plots(out, sc, t, data)
+            contact_force_figure(out / "contact_force.png", sc, t, data)
+            summary["files"].append("contact_force.png")
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     return RunResult(sc, outcome, t, data, stats, summary, out)
-
-
-def _plots(out: Path, sc: Scenario, t, data) -> list[str]:
-    """contact_force.png: the whole run (low-passed force), then the last 130 m the trailing
-    (or only) pantograph ran, in detail (raw and low-passed force; wire height at the
-    contact), against position."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ev = sc.evaluation
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), layout="constrained")
-    last = sc.pantographs[-1].position
-    x_end = float(data[last][-1])
-    for role in sc.pantographs:
-        x, F = data[role.position], data[role.force]
-        Ff = lowpass(t, F, ev.lowpass_hz)
-        axes[0].plot(x, Ff, lw=0.6, label=role.name)
-        near = (x >= x_end - 130.0) & (x <= x_end)  # the same stretch of line for every pantograph
-        axes[1].plot(x[near], F[near], lw=0.5, alpha=0.5, label=f"{role.name}: raw")
-        axes[1].plot(x[near], Ff[near], lw=1.0, label=f"{role.name}: < {ev.lowpass_hz:g} Hz")
-        if role.height:
-            axes[2].plot(x[near], 1e3 * data[role.height][near], lw=0.8, label=role.name)
-    i0 = int(np.searchsorted(t, ev.start))
-    if i0 < t.size:
-        axes[0].axvline(float(data[last][i0]), color="k", ls=":", lw=0.8)
-    axes[0].set_title((sc.title or "co-simulation") + f" - contact force < {ev.lowpass_hz:g} Hz "
-                      "(dotted: start of the evaluation window)", fontsize=9)
-    axes[0].set_ylabel("contact force [N]")
-    axes[1].set_ylabel("contact force [N]")
-    axes[1].set_title("the last 130 m of line passed by every pantograph", fontsize=9)
-    axes[2].set_ylabel("wire height at the contact [mm]")
-    axes[2].set_xlabel("position x [m]")
-    for ax in axes:
-        ax.legend(fontsize=7, ncol=2)
-    fig.savefig(out / "contact_force.png", dpi=110)
-    plt.close(fig)
-    return ["contact_force.png"]

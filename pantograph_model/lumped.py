@@ -85,7 +85,7 @@ class LumpedPantograph:
     def state_space(self):
         """First-order form x' = A x + B u with x = (q, q'), u = (uplift, contact force).
 
-        For time integration (later issues). Returns ``(A, B)``.
+        Returns ``(A, B)``.
         """
         n = self.n
         Minv = np.diag(1.0 / np.diag(self.M))

@@ -4,9 +4,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ._checks import ParameterError, read_toml, require
+from .base import ParameterError, read_toml, require
 
-__all__ = ["PantographParameters", "SEED_PANTOGRAPH"]
+__all__ = ["PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT"]
 
 
 @dataclass(frozen=True)
@@ -96,9 +96,18 @@ class PantographParameters:
     @classmethod
     def from_toml(cls, path: str | Path) -> "PantographParameters":
         """Read a table ``[pantograph]`` (or a top-level table) from a TOML file."""
-        data = read_toml(path, "pantograph file")
+        data = read_toml(path, "pantograph file", ParameterError)
         return cls.from_dict(data.get("pantograph", data))
 
 
 #: The paper's 3-mass pantograph (Table A.5), k_h = 50 kN/m.
 SEED_PANTOGRAPH = PantographParameters()
+
+#: The uplift the pantograph FMUs and the catenary FMUs' ``F_mean`` default to: the largest
+#: mean contact force allowed at 300 km/h, 0.00097 v^2 + 70 N (the seed paper's Eq. 41) [N].
+SEED_UPLIFT = 157.3
+
+#: A 2-mass pantograph with the EN 50318 reference values as secondary sources give them
+#: (m = 7.2, 15 kg; k = 4200, 50 N/m; c = 10, 90 N s/m; about 120 N), k_h = 50 kN/m.
+EN50318_PANTOGRAPH = PantographParameters(m=(7.2, 15.0), c=(10.0, 90.0), k=(4200.0, 50.0), k_h=50_000.0,
+                                          F_static=120.0, name="EN 50318 2-mass pantograph")

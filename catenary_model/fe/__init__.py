@@ -1,0 +1,25 @@
+"""The finite-element catenary.
+
+- :mod:`.design` -- catenary designs: typed SI data loaded from TOML (presets in ``designs/``);
+- :mod:`.elements` -- the Hermite beam element (shape functions, matrices) and the mesh;
+- :mod:`.statics` -- the static initial configuration under gravity (dropper lengths, z0);
+- :mod:`.assembly` -- K and M about it, and the static vertical stiffness k_z;
+- :mod:`.harmonic` -- harmonic responses and the wavelength analysis at v = 0;
+- :mod:`.banded` -- the banded Cholesky factor the dynamics solve with;
+- :mod:`.dynamics` -- HHT-alpha stepping with slackening droppers (:class:`FEDynamics`);
+- :mod:`.monolithic` -- the catenary and lumped pantographs in one implicit system.
+"""
+from .assembly import FEModel, assemble, span_nodes, span_stiffness, vertical_stiffness
+from .design import DESIGN_DIR, PRESETS, CatenaryDesign, DesignError, design_from_dict, load_design
+from .dynamics import HHT_PAPER, ContactLaw, FEDynamics
+from .elements import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, check_mesh_size
+from .harmonic import contact_field, dominant_wavelength, harmonic_response, windowed_dft
+from .monolithic import FEMonolithic
+from .statics import InitialConfiguration, initial_configuration
+
+__all__ = ["CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR",
+           "DEFAULT_MESH_SIZE", "MESH_SIZE_RANGE", "check_mesh_size",
+           "InitialConfiguration", "initial_configuration", "FEModel", "assemble", "vertical_stiffness",
+           "span_nodes", "span_stiffness",
+           "harmonic_response", "contact_field", "windowed_dft", "dominant_wavelength",
+           "HHT_PAPER", "ContactLaw", "FEDynamics", "FEMonolithic"]

@@ -1,0 +1,285 @@
+"""Catenary design data for the finite-element model: typed parameters (SI units) and TOML.
+
+A design file describes the line: spans and dropper positions, the wires with their
+sections, materials and tensions, stitch wires, steady arms, clamps, supports, heights,
+pre-sag and damping. Presets live in ``catenary_model/fe/designs/`` (``seed``,
+``uniform_string``, ``en50318_2002``); :func:`load_design` takes a preset name or a path.
+Every value is checked; errors name the key, the value and the valid range.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pantograph_model.base import ParameterError, read_toml
+
+
+__all__ = ["WireSection", "Droppers", "StitchWire", "SteadyArm", "Foundation", "Damping",
+           "CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR"]
+
+DESIGN_DIR = Path(__file__).resolve().parent / "designs"
+PRESETS = ("seed", "uniform_string", "en50318_2002")
+G = 9.81  # gravity [m/s^2]
+
+
+class DesignError(ParameterError):
+    """A catenary design value is missing, out of range or inconsistent."""
+
+
+def _num(where: str, key: str, value, *, positive=False, nonnegative=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise DesignError(f"{where}: '{key}' must be a number (got {value!r})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise DesignError(f"{where}: '{key}' must be finite (got {value})")
+    if positive and value <= 0:
+        raise DesignError(f"{where}: '{key}' must be > 0 (got {value:g})")
+    if nonnegative and value < 0:
+        raise DesignError(f"{where}: '{key}' must be >= 0 (got {value:g})")
+    return value
+
+
+@dataclass(frozen=True)
+class WireSection:
+    """A tensioned wire: Euler-Bernoulli beam with bending and geometric stiffness."""
+
+    mass_per_length: float  # [kg/m]
+    EA: float  # axial stiffness [N]
+    EI: float  # bending stiffness [N m^2]
+    T: float  # tension [N]
+
+    @classmethod
+    def from_table(cls, where: str, t: dict) -> "WireSection":
+        """From ``rho, E, A, I, T`` (the paper's Table A.4) or ``mass_per_length, EA, EI, T``."""
+        _unknown(where, t, {"rho", "E", "A", "I", "T", "mass_per_length", "EA", "EI"})
+        if "rho" in t or "A" in t:
+            need = ["rho", "E", "A", "I", "T"]
+            _require(where, t, need)
+            rho = _num(where, "rho", t["rho"], positive=True)
+            E = _num(where, "E", t["E"], positive=True)
+            A = _num(where, "A", t["A"], positive=True)
+            I = _num(where, "I", t["I"], nonnegative=True)  # noqa: E741
+            return cls(rho * A, E * A, E * I, _num(where, "T", t["T"], positive=True))
+        _require(where, t, ["mass_per_length", "EA", "EI", "T"])
+        return cls(_num(where, "mass_per_length", t["mass_per_length"], positive=True),
+                   _num(where, "EA", t["EA"], positive=True),
+                   _num(where, "EI", t["EI"], nonnegative=True),
+                   _num(where, "T", t["T"], positive=True))
+
+
+@dataclass(frozen=True)
+class Droppers:
+    """Tension-only bars between messenger and contact wire (or stitch wire)."""
+
+    positions: tuple[float, ...]  # from the start of the span [m]
+    mass_per_length: float  # [kg/m]
+    EA: float  # [N]
+    clamp_mass_contact: float = 0.2  # [kg] on the contact wire
+    clamp_mass_messenger: float = 0.2  # [kg] on the messenger
+    stiffness: float | None = None  # axial stiffness of each dropper [N/m], when given instead of EA
+
+
+@dataclass(frozen=True)
+class StitchWire:
+    """'Y' stitch wire centred on each support, carrying the droppers within it."""
+
+    length: float  # [m]
+    mass_per_length: float  # [kg/m]
+    EA: float  # [N]
+    T: float  # tension at the supports [N]
+
+
+@dataclass(frozen=True)
+class SteadyArm:
+    mass: float = 1.0  # [kg] added at the contact wire at the support
+    stiffness: float = 0.0  # vertical stiffness at the contact wire [N/m]
+
+
+@dataclass(frozen=True)
+class Foundation:
+    """A continuous visco-elastic layer under the contact wire (the ASM2 idealisation)."""
+
+    stiffness: float  # per unit length [N/m^2]
+
+
+@dataclass(frozen=True)
+class Damping:
+    alpha: float = 0.0125  # mass-proportional Rayleigh coefficient [1/s]
+    beta: float = 1e-4  # stiffness-proportional Rayleigh coefficient [s]
+
+
+@dataclass(frozen=True)
+class CatenaryDesign:
+    """A catenary line: geometry, wires, droppers and their supports (SI units).
+
+    ``messenger``, ``droppers`` and ``stitch_wire`` are None for a single wire on a
+    ``foundation`` (the uniform_string preset).
+    """
+
+    name: str
+    spans: int
+    span_length: float  # [m]
+    contact_wire: WireSection
+    contact_wire_height: float  # at the supports [m]
+    presag: float = 0.0  # of the contact wire at mid-span [m], >= 0
+    system_height: float = 1.4  # messenger above the contact wire at the supports [m]
+    messenger: WireSection | None = None
+    droppers: Droppers | None = None
+    stitch_wire: StitchWire | None = None
+    steady_arm: SteadyArm = field(default_factory=SteadyArm)
+    foundation: Foundation | None = None
+    messenger_support_stiffness: float = math.inf  # vertical [N/m]; inf: fixed
+    damping: Damping = field(default_factory=Damping)
+    provenance: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def length(self) -> float:
+        return self.spans * self.span_length
+
+    @property
+    def dropper_count(self) -> int:
+        return 0 if self.droppers is None else len(self.droppers.positions)
+
+    def dropper_spacing(self) -> list[float]:
+        """Distances SA-1, 1-2, ..., n-SA [m] (the paper's Table A.3)."""
+        if self.droppers is None:
+            return []
+        p = [0.0, *self.droppers.positions, self.span_length]
+        return [b - a for a, b in zip(p[:-1], p[1:])]
+
+
+_TOP = {"name", "spans", "span_length", "contact_wire_height", "presag", "system_height",
+        "contact_wire", "messenger", "droppers", "stitch_wire", "steady_arm", "foundation",
+        "supports", "damping", "provenance"}
+
+
+def _unknown(where: str, t: dict, valid) -> None:
+    if not isinstance(t, dict):
+        raise DesignError(f"{where} must be a table (got {type(t).__name__})")
+    bad = sorted(set(t) - set(valid))
+    if bad:
+        raise DesignError(f"{where}: unknown key(s) {bad}; valid keys are {sorted(valid)}")
+
+
+def _require(where: str, t: dict, keys) -> None:
+    missing = [k for k in keys if k not in t]
+    if missing:
+        raise DesignError(f"{where}: missing {missing}")
+
+
+def design_from_dict(d: dict, where: str = "design") -> CatenaryDesign:
+    """Build and check a :class:`CatenaryDesign` from a parsed TOML table."""
+    _unknown(where, d, _TOP)
+    _require(where, d, ["name", "spans", "span_length", "contact_wire", "contact_wire_height"])
+    spans = d["spans"]
+    if isinstance(spans, bool) or not isinstance(spans, int) or spans < 1:
+        raise DesignError(f"{where}: 'spans' must be an integer >= 1 (got {spans!r})")
+    L = _num(where, "span_length", d["span_length"], positive=True)
+    cw = WireSection.from_table(f"{where} [contact_wire]", d["contact_wire"])
+    h = _num(where, "contact_wire_height", d["contact_wire_height"], positive=True)
+    presag = _num(where, "presag", d.get("presag", 0.0), nonnegative=True)
+    sys_h = _num(where, "system_height", d.get("system_height", 1.4), nonnegative=True)
+    mess = drop = stitch = found = None
+    if "messenger" in d:
+        mess = WireSection.from_table(f"{where} [messenger]", d["messenger"])
+    if "droppers" in d:
+        t = d["droppers"]
+        w = f"{where} [droppers]"
+        _unknown(w, t, {"positions", "rho", "E", "A", "mass_per_length", "EA", "stiffness",
+                        "clamp_mass_contact", "clamp_mass_messenger"})
+        _require(w, t, ["positions"])
+        pos = t["positions"]
+        if not isinstance(pos, list) or not pos:
+            raise DesignError(f"{w}: 'positions' must be a non-empty list of distances from the span start [m]")
+        pos = tuple(_num(w, f"positions[{i}]", x) for i, x in enumerate(pos))
+        for i, x in enumerate(pos):
+            if not 0.0 < x < L:
+                raise DesignError(f"{w}: dropper {i + 1} at {x:g} m lies outside its span (0, {L:g}) m")
+        if any(b <= a for a, b in zip(pos[:-1], pos[1:])):
+            raise DesignError(f"{w}: 'positions' must increase along the span (got {list(pos)})")
+        if "rho" in t or "A" in t:
+            _require(w, t, ["rho", "E", "A"])
+            mpl = _num(w, "rho", t["rho"], positive=True) * _num(w, "A", t["A"], positive=True)
+            EA = _num(w, "E", t["E"], positive=True) * float(t["A"])
+        else:
+            _require(w, t, ["mass_per_length"])
+            mpl = _num(w, "mass_per_length", t["mass_per_length"], nonnegative=True)
+            if "EA" in t:
+                EA = _num(w, "EA", t["EA"], positive=True)
+            else:
+                _require(w, t, ["stiffness"])
+                EA = math.nan  # a stiffness per dropper: resolved with the dropper lengths
+                _num(w, "stiffness", t["stiffness"], positive=True)
+        drop = Droppers(pos, mpl, EA,
+                        _num(w, "clamp_mass_contact", t.get("clamp_mass_contact", 0.2), nonnegative=True),
+                        _num(w, "clamp_mass_messenger", t.get("clamp_mass_messenger", 0.2), nonnegative=True),
+                        float(t["stiffness"]) if "stiffness" in t else None)
+    if (mess is None) != (drop is None):
+        raise DesignError(f"{where}: a messenger needs droppers and droppers a messenger "
+                          f"(got messenger={'yes' if mess else 'no'}, droppers={'yes' if drop else 'no'})")
+    if mess is not None and sys_h <= presag:
+        raise DesignError(f"{where}: the messenger lies below the contact wire: 'system_height' "
+                          f"({sys_h:g} m) must exceed the pre-sag ({presag:g} m)")
+    if "stitch_wire" in d:
+        t = d["stitch_wire"]
+        w = f"{where} [stitch_wire]"
+        _unknown(w, t, {"length", "rho", "E", "A", "mass_per_length", "EA", "T"})
+        if drop is None:
+            raise DesignError(f"{w}: a stitch wire needs droppers to carry")
+        _require(w, t, ["length", "T"])
+        length = _num(w, "length", t["length"], positive=True)
+        if "rho" in t:
+            _require(w, t, ["rho", "E", "A"])
+            A = _num(w, "A", t["A"], positive=True)
+            mpl = _num(w, "rho", t["rho"], positive=True) * A
+            EA = _num(w, "E", t["E"], positive=True) * A
+        else:
+            _require(w, t, ["mass_per_length", "EA"])
+            mpl = _num(w, "mass_per_length", t["mass_per_length"], positive=True)
+            EA = _num(w, "EA", t["EA"], positive=True)
+        reach = min(drop.positions[0], L - drop.positions[-1])
+        if length / 2 < max(drop.positions[0], L - drop.positions[-1]):
+            raise DesignError(f"{w}: 'length' {length:g} m does not reach the droppers nearest the "
+                              f"supports ({reach:g} m and {max(drop.positions[0], L - drop.positions[-1]):g} m "
+                              "from them); it must be at least twice that")
+        if length / 2 >= L / 2:
+            raise DesignError(f"{w}: 'length' {length:g} m must be shorter than a span ({L:g} m)")
+        stitch = StitchWire(length, mpl, EA, _num(w, "T", t["T"], positive=True))
+    sa = d.get("steady_arm", {})
+    _unknown(f"{where} [steady_arm]", sa, {"mass", "stiffness"})
+    steady = SteadyArm(_num(f"{where} [steady_arm]", "mass", sa.get("mass", 1.0), nonnegative=True),
+                       _num(f"{where} [steady_arm]", "stiffness", sa.get("stiffness", 0.0), nonnegative=True))
+    if "foundation" in d:
+        t = d["foundation"]
+        _unknown(f"{where} [foundation]", t, {"stiffness"})
+        found = Foundation(_num(f"{where} [foundation]", "stiffness", t.get("stiffness"), positive=True))
+    if mess is None and found is None:
+        raise DesignError(f"{where}: the contact wire needs a support: give a messenger with droppers, "
+                          "or a [foundation]")
+    sup = d.get("supports", {})
+    _unknown(f"{where} [supports]", sup, {"messenger_stiffness"})
+    ks = sup.get("messenger_stiffness", "fixed")
+    ks = math.inf if ks == "fixed" else _num(f"{where} [supports]", "messenger_stiffness", ks, positive=True)
+    dm = d.get("damping", {})
+    _unknown(f"{where} [damping]", dm, {"alpha", "beta"})
+    damping = Damping(_num(f"{where} [damping]", "alpha", dm.get("alpha", 0.0125), nonnegative=True),
+                      _num(f"{where} [damping]", "beta", dm.get("beta", 1e-4), nonnegative=True))
+    return CatenaryDesign(name=str(d["name"]), spans=spans, span_length=L, contact_wire=cw,
+                          contact_wire_height=h, presag=presag, system_height=sys_h, messenger=mess,
+                          droppers=drop, stitch_wire=stitch, steady_arm=steady, foundation=found,
+                          messenger_support_stiffness=ks, damping=damping,
+                          provenance=dict(d.get("provenance", {})))
+
+
+def load_design(name_or_path: str | Path) -> CatenaryDesign:
+    """A preset (``seed``, ``uniform_string``, ``en50318_2002``) or a design TOML file."""
+    p = Path(name_or_path)
+    if str(name_or_path) in PRESETS:
+        p = DESIGN_DIR / f"{name_or_path}.toml"
+    elif not p.suffix:
+        raise DesignError(f"unknown design preset '{name_or_path}'; presets are {list(PRESETS)} "
+                          "(or give a .toml file)")
+    data = read_toml(p, "design file", DesignError)
+    return design_from_dict(data, where=f"'{p.name}'")
+

@@ -1,0 +1,250 @@
+"""The ASM2 string in time: the fitted receptances (:mod:`.fit`) stepped exactly.
+
+In time each pole is one complex state, ``x' = a x + u(t - tau)``; a step integrates it
+exactly for an input held over the step ("zoh", FMI's default), ramped linearly between
+samples ("foh") or following the parabola through the newest three ("quadratic"); with
+foh/quadratic the input given is the value at the end of the step. The delayed input is the
+same signal shifted by ``tau``: a sum of at most four past samples per state.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pantograph_model.base import ParameterError, require_positive
+from pantograph_model.stepping import TimeStepper
+
+from ..analytic.parameters import ASM2Parameters
+from .fit import fit_receptance
+
+__all__ = ["ASM2Realization"]
+
+
+def _phi1(x):
+    small = np.abs(x) < 1e-8
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.expm1(x) / x
+    return np.where(small, 1.0 + x / 2, out)
+
+
+def _phi2(x):
+    small = np.abs(x) < 1e-2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = (np.expm1(x) - x) / (x * x)
+    series = 0.5 + x / 6 + x**2 / 24 + x**3 / 120 + x**4 / 720
+    return np.where(small, series, out)
+
+
+def _phi3(x):
+    small = np.abs(x) < 5e-2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = (np.expm1(x) - x - 0.5 * x * x) / (x * x * x)
+    series = 1 / 6 + x / 24 + x**2 / 120 + x**3 / 720 + x**4 / 5040 + x**5 / 40320
+    return np.where(small, series, out)
+
+
+def _piece(a, h, s0, s1, c0, c1=0.0, c2=0.0):
+    """Integral over s in [s0, s1] of exp(a (h - s)) (c0 + c1 q + c2 q^2), q = (s - s0)/(s1 - s0)."""
+    d = s1 - s0
+    if d <= 0:
+        return np.zeros_like(a)
+    x = a * d
+    return np.exp(a * (h - s1)) * d * (c0 * _phi1(x) + c1 * _phi2(x) + 2.0 * c2 * _phi3(x))
+
+
+_Q = np.linalg.inv(np.array([[1.0, 0.0, 0.0], [1.0, 0.5, 0.25], [1.0, 1.0, 1.0]]))
+
+
+def _lagrange_piece(a, h, s0, s1, nodes):
+    """Weights of the samples at positions ``nodes`` [s] for the interpolant through them,
+    integrated against exp(a (h - s)) over [s0, s1]."""
+    nodes = np.asarray(nodes, dtype=float)
+    out = []
+    for k in range(nodes.size):
+        others = np.delete(nodes, k)
+
+        def basis(s):
+            return np.prod([(s - o) / (nodes[k] - o) for o in others])
+
+        vals = np.array([basis(s0), basis(0.5 * (s0 + s1)), basis(s1)])
+        c0, c1, c2 = _Q @ vals
+        out.append(_piece(a, h, s0, s1, c0, c1, c2))
+    return out
+
+
+def _input_weights(a, h, theta, hold):
+    """Weights of input samples m, m+1, m+2, m+3 back (columns) for a delay (m + theta) h.
+
+    zoh: sample j is held over [t_n - j h + tau, t_n - (j - 1) h + tau); foh/quadratic: sample j
+    sits at s = (1 - j + m + theta) h (s from the start of the step) and the input between two
+    samples is the line through them, or the parabola through them and the one before.
+    """
+    t = theta * h
+    G = np.zeros((a.size, 4), dtype=complex)
+    if hold == "zoh":
+        G[:, 0] = _piece(a, h, t, h, 1.0)
+        G[:, 1] = _piece(a, h, 0.0, t, 1.0)
+        return G
+    deg = 1 if hold == "foh" else 2
+    pos = lambda j: (1 - j + theta) * h  # noqa: E731  (j counted from m)
+    # piece [t, h] lies between samples 1 (at t) and 0 (at h + t); piece [0, t] between 2 and 1
+    for lo, hi, newest in ((t, h, 0), (0.0, t, 1)):
+        if hi - lo <= 0:
+            continue
+        lags = list(range(newest + deg, newest - 1, -1))
+        for j, w in zip(lags, _lagrange_piece(a, h, lo, hi, [pos(j) for j in lags])):
+            G[:, j] += w
+    return G
+
+
+class ASM2Realization(TimeStepper):
+    """ASM2 string under one or two moving contact forces, stepped in time.
+
+    Inputs are the contact forces [N] of pantograph 1 (and 2); outputs the wire
+    displacements [m] under them (point 1 leads at x = v t + L, point 2 trails at x = v t).
+    The state starts at the steady deflection under ``mean_forces``.
+
+    Parameters
+    ----------
+    params : ASM2Parameters
+    v : float
+        Speed [m/s], 0 <= v < v_c.
+    n_pantographs : {1, 2}
+    separation : float
+        L [m] > 0 for two pantographs.
+    h : float or None
+        Step [s]; the discretisation is exact for it (a different step size is refused).
+        None: taken from the first step.
+    mean_forces : sequence of float
+        Contact forces the string is in steady equilibrium with at the start [N].
+    hold : {"zoh", "foh"}
+    tol : float
+        Target relative error of the fitted receptances over 0.5-20 Hz.
+    """
+
+    _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h")
+    _mutable_state = ("_buf",)
+
+    def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
+                 separation: float = 0.0, h: float | None = None, mean_forces=(0.0, 0.0),
+                 hold: str = "zoh", tol: float = 1e-3) -> None:
+        if n_pantographs not in (1, 2):
+            raise ParameterError(f"parameter 'n_pantographs' must be 1 or 2 (got {n_pantographs})")
+        self.input_names = tuple(f"F_contact_{i + 1}" for i in range(n_pantographs))
+        self.output_names = tuple(f"w_{i + 1}" for i in range(n_pantographs))
+        super().__init__(hold=hold)
+        if h is not None:
+            require_positive("h", h)
+        if n_pantographs == 2:
+            require_positive("L", separation)
+        self.params, self.v, self.n = params, float(v), n_pantographs
+        self.separation = float(separation) if n_pantographs == 2 else 0.0
+        f11 = fit_receptance(params, v, "11", tol=tol)
+        blocks = [(f11, 0, 0)]
+        if n_pantographs == 2:
+            f12 = fit_receptance(params, v, "12", separation, tol=tol)
+            f21 = fit_receptance(params, v, "21", separation, tol=tol)
+            blocks += [(f12, 1, 0), (f21, 0, 1), (f11, 1, 1)]
+        self.fits = {"11": f11} if n_pantographs == 1 else {"11": f11, "12": f12, "21": f21}
+        a, c, inp, out, tau = [], [], [], [], []
+        for fit, i_in, i_out in blocks:
+            m = fit.model
+            a.append(m.poles)
+            c.append(m.residues * m.output_weights)
+            inp.append(np.full(m.poles.size, i_in))
+            out.append(np.full(m.poles.size, i_out))
+            tau.append(np.full(m.poles.size, fit.delay))
+        self._a = np.concatenate(a)
+        self._c = np.concatenate(c)
+        self._inp = np.concatenate(inp)
+        self._out = np.concatenate(out)
+        self._tau = np.concatenate(tau)
+        Fm = np.zeros(self.n) + np.asarray(mean_forces, dtype=float)[: self.n]
+        if not np.all(np.isfinite(Fm)):
+            raise ParameterError(f"parameter 'mean_forces' must be finite (got {Fm.tolist()})")
+        self._Fm = Fm
+        # steady state under constant inputs: x = -u / a, the whole history equal to u
+        self.x = -Fm[self._inp] / self._a
+        self.h = None
+        self._buf = np.zeros(0)
+        self._xu = self._xd = np.zeros(0, dtype=complex)
+        self._pos = 0
+        self._inputs = Fm.copy()
+        self._prev_inputs = Fm.copy()
+        self._prev2_inputs = Fm.copy()
+        if h is not None:
+            self._set_step(h)
+
+    def _set_step(self, h: float) -> None:
+        self.h = float(h)
+        steps = self._tau / self.h
+        m = np.floor(steps + 1e-12).astype(int)
+        theta = np.clip(steps - m, 0.0, 1.0)
+        theta[theta < 1e-12] = 0.0
+        E = np.exp(self._a * self.h)
+        G = np.empty((self._a.size, 4), dtype=complex)
+        for th in np.unique(theta):
+            sel = theta == th
+            G[sel] = _input_weights(self._a[sel], self.h, th, self.hold)
+        # States driven without delay: one product with the newest three input samples of all
+        # channels, [u_(n+1), u_n, u_(n-1)]. Delayed states: one product with four samples of
+        # the history per block of one channel and one delay.
+        und = (m == 0) & (theta == 0.0)
+        self._und, self._dl = np.flatnonzero(und), np.flatnonzero(~und)
+        n_ch, iu = self.n, np.flatnonzero(und)
+        self._Eu = E[und]
+        Au = np.zeros((iu.size, 3 * n_ch), dtype=complex)
+        for j in range(3):
+            Au[np.arange(iu.size), j * n_ch + self._inp[iu]] = G[iu, j]
+        self._Au = Au
+        self._nbuf = int(m.max()) + 5
+        self._write = np.arange(n_ch) * self._nbuf
+        idl = np.flatnonzero(~und)
+        self._Ed = E[~und]
+        keys = sorted({(int(self._inp[i]), int(m[i])) for i in idl})
+        self._lags = np.array([mm + j for _, mm in keys for j in range(4)], dtype=int)
+        self._bases = np.array([ch * self._nbuf for ch, _ in keys for _ in range(4)], dtype=int)
+        Ad = np.zeros((idl.size, 4 * len(keys)), dtype=complex)
+        for r, i in enumerate(idl):
+            b = keys.index((int(self._inp[i]), int(m[i])))
+            Ad[r, 4 * b:4 * b + 4] = G[i]
+        self._Ad = Ad
+        self._buf = np.repeat(self._Fm[:, None], self._nbuf, axis=1).ravel()  # history: the steady force
+        n_out = self.n
+        self._Wu = (self._out[und][None, :] == np.arange(n_out)[:, None]).astype(float)
+        self._Wd = (self._out[~und][None, :] == np.arange(n_out)[:, None]).astype(float)
+        self._cu, self._cd = self._c[und], self._c[~und]
+        self._xu, self._xd = self.x[und].copy(), self.x[~und].copy()
+
+    @property
+    def n_states(self) -> int:
+        return self._a.size
+
+    def _step_impl(self, h: float) -> None:
+        if self.h is None:
+            if self.n_steps:
+                raise ParameterError("the step size must be fixed before stepping on")
+            self._set_step(h)
+        if abs(h - self.h) > 1e-9 * self.h:
+            raise ParameterError(f"the ASM2 realisation was set up for steps of {self.h:g} s "
+                                 f"(got {h:g} s); it does not handle variable steps")
+        u_new = self._inputs
+        U = np.concatenate((u_new, self._prev_inputs, self._prev2_inputs))
+        self._xu = self._Eu * self._xu + self._Au @ U
+        if self._dl.size:
+            pos = self._pos = (self._pos + 1) % self._nbuf
+            buf = self._buf
+            buf[self._write + pos] = u_new  # newest sample: lag 0
+            u = buf[self._bases + (pos - self._lags) % self._nbuf]
+            self._xd = self._Ed * self._xd + self._Ad @ u
+
+    def outputs(self) -> np.ndarray:
+        if self.h is None:  # not stepped yet: the steady state
+            return np.bincount(self._out, weights=(self._c * self.x).real, minlength=self.n)
+        y = self._Wu @ (self._cu * self._xu).real
+        if self._dl.size:
+            y = y + self._Wd @ (self._cd * self._xd).real
+        return y
+
+    def frequency_response(self, omega):
+        """The realised continuous-time receptances at omega [rad/s]: dict of '11', '12', '21'."""
+        return {k: f(omega) for k, f in self.fits.items()}

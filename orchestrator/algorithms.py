@@ -1,0 +1,215 @@
+"""Coupling algorithms of the co-simulation master: Jacobi, Gauss-Seidel and iterative
+(strong) coupling. An algorithm advances an :class:`~orchestrator.execution.Execution` by
+one communication step; it knows the execution's nodes (their FMU instances, inputs and
+the outputs they read), not the scenario file.
+"""
+from __future__ import annotations
+
+__all__ = ["Algorithm", "Jacobi", "GaussSeidel", "Iterative", "ALGORITHMS", "make_algorithm",
+           "ROUNDING_FLOOR", "INPUT_INTERPOLATION"]
+
+#: The FMU parameter of pcosim's FMUs that selects how an input is reconstructed over a
+#: step (0 held, 1 ramped from the previous value, 2 the parabola through the last three).
+INPUT_INTERPOLATION = "input_interpolation"
+
+
+class Algorithm:
+    """A coupling algorithm: advances an execution by one communication step.
+
+    Before the FMUs leave initialisation the execution asks :meth:`parameter_defaults` for
+    parameter values the algorithm wants of each instance (the scenario's values win), and
+    calls :meth:`prepare` once after initialisation; :meth:`step` returns the number of
+    sweeps the step took.
+    """
+
+    name = ""
+
+    def parameter_defaults(self, variables: dict) -> dict:
+        """Parameters to set on an instance with these FMU variables, unless the scenario does."""
+        return {}
+
+    def prepare(self, exe) -> None:
+        """Set up for ``exe`` (initialised, not yet stepped)."""
+
+    def step(self, exe) -> int:
+        raise NotImplementedError
+
+
+class Jacobi(Algorithm):
+    """All instances step in parallel from the outputs at the start of the step."""
+
+    name = "jacobi"
+
+    def step(self, exe) -> int:
+        t, h = exe.time, exe.step_size
+        nodes = exe.nodes
+        inputs = [n.gather(nodes) for n in nodes]
+        for node, u in zip(nodes, inputs):
+            if node.in_names:
+                node.set_in(u)
+        for node in nodes:
+            node.inst.do_step(t, h)
+        for node in nodes:
+            node.out = node.get_out()
+        exe.tick += exe.step_ticks
+        return 1
+
+
+class GaussSeidel(Algorithm):
+    """Instances step one after the other, each with the newest outputs of the others."""
+
+    name = "gauss-seidel"
+
+    def __init__(self, order: list[int]):
+        self.order = order
+
+    def step(self, exe) -> int:
+        t, h = exe.time, exe.step_size
+        nodes = exe.nodes
+        for i in self.order:
+            node = nodes[i]
+            if node.in_names:
+                node.set_in(node.gather(nodes))
+            node.inst.do_step(t, h)
+            node.out = node.get_out()
+        exe.tick += exe.step_ticks
+        return 1
+
+
+#: relative change of a torn input that counts as converged whatever its change over the
+#: step: some thousand ulps, the rounding level of an FE model's solve
+ROUNDING_FLOOR = 1e-12
+
+
+class Iterative(Algorithm):
+    """Strong coupling: repeat each step from saved states until the coupling is consistent.
+
+    Each iteration is a Gauss-Seidel sweep in the scenario's order; the inputs of an instance
+    whose source steps after it (the torn inputs) are estimates of their end-of-step values:
+    linearly extrapolated at the first iteration, then updated with Aitken's dynamic
+    relaxation (starting from ``relaxation``, then from the factor the previous step ended
+    with). FMUs with an ``input_interpolation`` parameter follow the parabola through the end
+    value and the two before it (2, unless the scenario sets it); others get the mean of the
+    start and end values.
+    Converged when every torn input changes by less than ``tolerance`` times its change over
+    the step, or by less than ROUNDING_FLOOR of its value (where the input barely changes
+    over the step, e.g. at a turning point of the force, the first test would ask for less
+    than the FMUs' rounding), or after ``max_iterations`` (counted in the summary).
+    """
+
+    name = "iterative"
+
+    def __init__(self, tolerance: float, max_iterations: int, relaxation: float, order: list[int]):
+        self.tol, self.max_it, self.omega, self.order = tolerance, max_iterations, relaxation, order
+        self.unconverged_steps = 0
+        self.max_residual = 0.0
+        self._prev = None  # torn inputs at the start of the previous step
+
+    def parameter_defaults(self, variables: dict) -> dict:
+        """Third-order input reconstruction for strong coupling, where the FMU offers it."""
+        return {INPUT_INTERPOLATION: 2} if INPUT_INTERPOLATION in variables else {}
+
+    def prepare(self, exe) -> None:
+        """The sweep plan, and which instances get the mean of the start and end values of
+        their inputs (those with inputs that cannot ramp them)."""
+        for node in exe.nodes:
+            node.hold_midpoint = bool(node.in_names) and node.parameters.get(INPUT_INTERPOLATION, 0) == 0
+        self._prepare(exe)
+
+    def _torn(self, exe):
+        pos = {i: p for p, i in enumerate(self.order)}
+        torn = []
+        for i in self.order:
+            node = exe.nodes[i]
+            for slot, (j, _) in enumerate(node.sources):
+                if pos[j] >= pos[i]:
+                    torn.append((i, slot))
+        return torn
+
+    def _prepare(self, exe):
+        torn = self._torn(exe)
+        self._torn_slots = torn
+        self._torn_src = [exe.nodes[i].sources[s] for i, s in torn]
+        # per node in sweep order: (node, [(slot, torn index or None, source node, source output)])
+        plan = []
+        for i in self.order:
+            node = exe.nodes[i]
+            slots = []
+            for slot, (j, k) in enumerate(node.sources):
+                slots.append((torn.index((i, slot)) if (i, slot) in torn else None, j, k))
+            plan.append((node, slots))
+        self._plan = plan
+
+    def step(self, exe) -> int:
+        t, h = exe.time, exe.step_size
+        nodes = exe.nodes
+        plan, torn = self._plan, self._torn_slots
+        states = [n.inst.get_state() for n in nodes]
+        start_in = [n.gather(nodes) for n in nodes]
+        u0 = [start_in[i][s] for i, s in torn]
+        prev = self._prev
+        U = [2.0 * a - b for a, b in zip(u0, prev)] if prev is not None else list(u0)
+        omega = self.omega
+        r_old = None
+        it = 0
+        try:
+            while True:
+                it += 1
+                if it > 1:
+                    for node, st in zip(nodes, states):
+                        node.inst.set_state(st)
+                for node, slots in plan:
+                    if slots:
+                        u = [U[ti] if ti is not None else nodes[j].out[k] for ti, j, k in slots]
+                        if node.hold_midpoint:
+                            u = [0.5 * (a + b) for a, b in zip(u, start_in[nodes.index(node)])]
+                        node.set_in(u)
+                    node.inst.do_step(t, h)
+                    node.out = node.get_coupled()  # the recorded-only outputs once converged
+                if not torn:
+                    break
+                new = [nodes[j].out[k] for j, k in self._torn_src]
+                r = [a - b for a, b in zip(new, U)]
+                res = 0.0
+                for ri, a, b in zip(r, new, u0):
+                    q = abs(ri) / max(abs(a - b), ROUNDING_FLOOR / self.tol * abs(a) + 1e-300)
+                    if q > res:
+                        res = q
+                if res <= self.tol or it >= self.max_it:
+                    if res > self.tol:
+                        self.unconverged_steps += 1
+                        self.max_residual = max(self.max_residual, res)
+                    break
+                if r_old is not None:  # Aitken's dynamic relaxation
+                    dr = [a - b for a, b in zip(r, r_old)]
+                    den = sum(d * d for d in dr)
+                    if den > 0:
+                        omega = -omega * sum(a * d for a, d in zip(r_old, dr)) / den
+                U = [a + omega * b for a, b in zip(U, r)]
+                r_old = r
+        finally:
+            for node, st in zip(nodes, states):
+                node.inst.free_state(st)
+        for node in nodes:
+            if node.n_coupled < len(node.out_names):
+                node.out = node.get_out()
+        # the relaxation that converged is the best first guess for the next step
+        if 0.0 < omega < 2.0:
+            self.omega = omega
+        self._prev = u0
+        exe.tick += exe.step_ticks
+        return it
+
+
+#: The algorithms by name (the scenario's ``[run] algorithm``), in the order documented.
+ALGORITHMS = tuple(c.name for c in (Jacobi, GaussSeidel, Iterative))
+
+
+def make_algorithm(run, names: list[str]) -> Algorithm:
+    """The algorithm of a scenario's run settings ``run`` (validated), for instances ``names``."""
+    order = [names.index(n) for n in run.order] if run.order else list(range(len(names)))
+    if run.algorithm == Jacobi.name:
+        return Jacobi()
+    if run.algorithm == GaussSeidel.name:
+        return GaussSeidel(order)
+    return Iterative(run.tolerance, run.max_iterations, run.relaxation, order)

@@ -1,0 +1,155 @@
+"""The ``pcosim`` command line.
+
+The parser and the dispatch to the applications:
+
+    pcosim demo [--out DIR]                    the main job: the ASM2 single-pantograph scenario
+    pcosim build [--force] [--dir DIR]         build the FMUs (only those whose sources changed)
+    pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario
+    pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
+    pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
+    pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
+    pcosim fe static --design D --out DIR      initial configuration and k_z of a catenary design
+    pcosim paper --out DIR                     the seed paper's FE figures beside ASM2
+
+Bad input (any :class:`~pantograph_model.base.InputError`) ends with a one-line message
+naming the parameter, its value and the valid range, and exit status 2; any other error is
+a bug: its traceback is printed and the exit status is 1.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+
+import numpy as np
+
+from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
+from pantograph_model.base import InputError
+
+from ..algorithms import ALGORITHMS
+from . import analytic, cosim, fe_static, paper
+
+__all__ = ["main", "build_parser"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line (with where to look for help) and exit status 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    lo, hi = MESH_SIZE_RANGE
+    parser = _Parser(prog="pcosim", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    demo = sub.add_parser("demo", help="the main job: build the FMUs and co-simulate the ASM2 "
+                                       "single-pantograph scenario at 300 km/h")
+    demo.add_argument("--out", default="results/demo", help="output folder (default results/demo)")
+    demo.add_argument("--no-progress", action="store_true", help="no progress bar")
+    demo.set_defaults(func=cosim.cmd_demo)
+
+    build = sub.add_parser("build", help="build the FMUs with pythonfmu (only what changed)")
+    build.add_argument("--dir", default=None, help="output folder (default fmus/build)")
+    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.set_defaults(func=cosim.cmd_build)
+
+    run = sub.add_parser("run", help="run a co-simulation scenario (TOML)")
+    run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml")
+    run.add_argument("--out", required=True, help="output folder for results, summary and plots")
+    run.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE",
+                     help="override a parameter (repeatable)")
+    run.add_argument("--algorithm", choices=ALGORITHMS, default=None)
+    run.add_argument("--step", type=float, default=None, help="communication step [s]")
+    run.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
+    run.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=cosim.cmd_run)
+
+    ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
+    asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")
+
+    rec = asub.add_parser("receptance", help="poles and receptances H11, H12, H21 at one (v, f, L)")
+    rec.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], >= 0")
+    rec.add_argument("--freq-hz", type=float, required=True, help="Omega/(2 pi) [Hz], any real value")
+    rec.add_argument("--separation-m", type=float, default=0.0, help="L [m], >= 0 (default 0)")
+    analytic.add_string_options(rec)
+    rec.add_argument("--json", action="store_true", help="print one JSON object")
+    rec.set_defaults(func=analytic.cmd_receptance)
+
+    st = asub.add_parser("steady", help="steady contact forces and sigma of one or two pantographs")
+    st.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], > 0")
+    st.add_argument("--profile", help="initial contact-wire height over one span (x [m], z [m] columns)")
+    st.add_argument("--harmonic", type=analytic.harmonic_argument, action="append",
+                    metavar="N:AMP_MM[:PHASE_DEG]", help="a harmonic of the height instead of a file (repeatable)")
+    st.add_argument("--span-m", type=float, default=None,
+                    help="span length [m] (default: from the profile file, or 65 with --harmonic)")
+    st.add_argument("--pantographs", type=int, choices=(1, 2), default=1)
+    st.add_argument("--separation-m", type=float, default=None, help="L [m] > 0 between the pantographs")
+    st.add_argument("--mean-force", type=float, default=None,
+                    help="F_m [N] (default: 0.00097 v^2 + 70, Eq. 41); does not change sigma")
+    st.add_argument("--fmax-hz", type=float, default=20.0, help="harmonics kept, Omega_n < 2 pi fmax (default 20)")
+    st.add_argument("--pantograph", help="TOML file with a [pantograph] table (m, c, k, k_h); default: seed 3-mass")
+    analytic.add_string_options(st)
+    st.add_argument("--out", help="also write contact_force.csv/.png and steady.json to this folder")
+    st.add_argument("--json", action="store_true", help="print one JSON object")
+    st.set_defaults(func=analytic.cmd_steady)
+
+    ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
+    ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
+    ad.set_defaults(func=analytic.cmd_analytic_demo)
+
+    fe = sub.add_parser("fe", help="finite-element catenary analyses")
+    fsub = fe.add_subparsers(dest="fe_command", required=True, metavar="SUBCOMMAND")
+    fst = fsub.add_parser("static", help="initial configuration (z0 profile, wire shapes, droppers) and "
+                                         "k_z of a design, CSV/TXT, PNG and fe_static.json")
+    fst.add_argument("--design", default="seed", help=f"a preset ({', '.join(PRESETS)}) or a "
+                                                       "design TOML file (default seed)")
+    fst.add_argument("--out", required=True, help="output folder")
+    fst.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",
+                     help=f"largest element length [m], in [{lo:g}, {hi:g}] (default {DEFAULT_MESH_SIZE:g})")
+    fst.set_defaults(func=fe_static.cmd_fe_static)
+
+    pap = sub.add_parser("paper", help="the seed paper's FE figures beside ASM2 (static part: Figs. 7, 8, "
+                                       "10-13, Table 1; dynamic part: Figs. 14-16, 18), PNG and paper.json")
+    pap.add_argument("--out", required=True, help="output folder")
+    pap.add_argument("--parts", default="static,dynamic", metavar="LIST",
+                     help="comma-separated parts to compute (default static,dynamic; others kept in paper.json)")
+    pap.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",
+                     help=f"FE element length [m], in [{lo:g}, {hi:g}] (default {DEFAULT_MESH_SIZE:g})")
+    pap.add_argument("--jobs", type=int, default=2, metavar="N",
+                     help="worker processes for the dynamic part's FE runs (default 2)")
+    pap.add_argument("--quick", action="store_true",
+                     help="dynamic part: 3 speeds and 2 separations only (a check, not the figures)")
+    pap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pap.set_defaults(func=paper.cmd_paper)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status (0 done, 1 a failed run or a bug, 2 bad
+    input, 130 interrupted)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        with np.errstate(all="ignore"):  # numerical range problems are reported, not warned
+            return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"pcosim: error: {exc}".splitlines()[0], file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `pcosim ... | head`
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("pcosim: interrupted", file=sys.stderr)
+        return 130
+    except Exception:  # not the input's fault: a bug, shown as one
+        traceback.print_exc()
+        print("pcosim: internal error (the traceback above is a bug in pcosim; please report it)",
+              file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

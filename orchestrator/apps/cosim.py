@@ -1,0 +1,92 @@
+"""``pcosim demo``, ``pcosim run`` and ``pcosim build``: co-simulation of scenarios."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from pantograph_model.base import InputError
+
+from ..build import REPO_ROOT, build_fmus
+from ..run import run_scenario
+from ..scenario import load_scenario
+from .common import out_dir
+
+__all__ = ["cmd_demo", "cmd_run", "cmd_build", "parse_set", "DEMO_SCENARIO"]
+
+#: The main job's scenario: ASM2 and the seed pantograph at 300 km/h.
+DEMO_SCENARIO = REPO_ROOT / "scenarios" / "asm2_single.toml"
+
+
+def parse_set(items) -> dict:
+    """``--set instance.parameter=value`` items -> {'instance.parameter': value} (bool, int,
+    float or text)."""
+    out = {}
+    for item in items or []:
+        if "=" not in item or "." not in item.split("=", 1)[0]:
+            raise InputError(f"--set must be instance.parameter=value (got {item!r})")
+        key, text = item.split("=", 1)
+        low = text.strip().lower()
+        if low in ("true", "false"):
+            value = low == "true"
+        else:
+            try:
+                value = int(text) if text.strip().lstrip("+-").isdigit() else float(text)
+            except ValueError:
+                value = text
+        out[key.strip()] = value
+    return out
+
+
+def cmd_build(a) -> int:
+    """``pcosim build``."""
+    build_fmus(a.dir, force=a.force)
+    return 0
+
+
+def run_and_report(scenario_path, a, out: Path) -> int:
+    """Run a scenario with the command line's overrides and print its summary; the exit
+    status: 0 completed, 1 an FMU failed mid-run, 130 interrupted (data kept in every case)."""
+    sc = load_scenario(scenario_path)
+    if getattr(a, "set", None):
+        sc = sc.with_parameters(parse_set(a.set))
+    changes = {k: v for k, v in (("algorithm", getattr(a, "algorithm", None)),
+                                 ("step", getattr(a, "step", None)),
+                                 ("stop_time", getattr(a, "stop_time", None))) if v is not None}
+    if changes:
+        sc = sc.with_run(**changes)
+    res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
+                       progress=None if not getattr(a, "no_progress", False) else False)
+    s = res.summary
+    print(f"{s['title'] or scenario_path}: {s['status']}, {s['steps']} steps of {sc.run.step:g} s "
+          f"({s['settings']['algorithm']}), {s['wall_time_s']:.1f} s wall, "
+          f"{(s['real_time_factor'] or 0):.1f}x real time")
+    for name, st in res.statistics.items():
+        if "std" in st:
+            print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N, max {st['max']:.1f} N, "
+                  f"min {st['min']:.1f} N, contact loss {st['contact_loss_pct']:.2f} %"
+                  + (f", steady-arm uplift max {1e3 * st['uplift_max_m']:.1f} mm"
+                     if st.get("uplift_max_m") is not None else ""))
+            wc = st.get("window_check")
+            if wc:
+                print(f"  {'':>10}  window: one more span left out moves std by "
+                      f"{wc['one_more_span_at_start_pct']:+.2f} % (start), {wc['one_more_span_at_end_pct']:+.2f} % "
+                      f"(end), {wc['one_more_span_at_both_pct']:+.2f} % (both)"
+                      + ("" if wc["under_1_pct"] else "  -- over 1 %: lengthen the line or shorten the window"))
+    print(f"  wrote {', '.join(s.get('files', []))} to {out}")
+    if res.outcome.status == "failed":
+        print(f"pcosim: error: {res.outcome.message} (recorded data kept)", file=sys.stderr)
+        return 1
+    if res.outcome.status == "interrupted":
+        print(f"pcosim: {res.outcome.message} (recorded data kept)", file=sys.stderr)
+        return 130
+    return 0
+
+
+def cmd_run(a) -> int:
+    """``pcosim run``."""
+    return run_and_report(a.scenario, a, out_dir(a.out))
+
+
+def cmd_demo(a) -> int:
+    """``pcosim demo``: the main job on the shipped defaults."""
+    return run_and_report(DEMO_SCENARIO, a, out_dir(a.out))

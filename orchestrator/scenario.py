@@ -1,0 +1,268 @@
+"""Scenarios as data: FMU instances, parameter values, connections and run settings.
+
+A scenario is a TOML file (see ``scenarios/``); :func:`load_scenario` reads and checks it,
+:meth:`Scenario.validate` checks it against the FMUs' model descriptions (names exist,
+causality and units match) before anything runs; it builds nothing (``build.resolve_fmus``
+finds or builds the FMUs). Every error names the offending key and lists the valid ones.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from pantograph_model.base import InputError, read_toml
+
+from .algorithms import ALGORITHMS
+from .fmi import model_info
+
+__all__ = ["ScenarioError", "Instance", "Connection", "PantographRole", "RunSettings",
+           "Evaluation", "Scenario", "load_scenario", "parse_scenario"]
+
+
+class ScenarioError(InputError):
+    """The scenario cannot be run as written (the message says where and what is valid)."""
+
+
+@dataclass(frozen=True)
+class Instance:
+    name: str
+    fmu: str  # a name known to `pcosim build` or a path to an .fmu file
+    parameters: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Connection:
+    source: str  # "instance.variable" (an output)
+    target: str  # "instance.variable" (an input)
+
+    def split(self):
+        return _split(self.source), _split(self.target)
+
+
+@dataclass(frozen=True)
+class PantographRole:
+    """Which variables are a pantograph's contact force, contact position and wire height."""
+
+    name: str
+    force: str
+    position: str
+    height: str = ""
+    uplift: str = ""  # steady-arm uplift near this pantograph [m] (FE catenary)
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    stop_time: float = 20.0  # [s]
+    step: float = 1e-3  # communication step [s]
+    algorithm: str = "jacobi"
+    order: tuple[str, ...] = ()  # Gauss-Seidel order (default: the instances' order)
+    tolerance: float = 1e-9  # iterative: max relative change of any coupled input
+    max_iterations: int = 20
+    relaxation: float = 1.0
+    record_every: int = 1
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """EN 50317 evaluation window in time [s] and the low-pass of the contact force [Hz]."""
+
+    start: float = 0.0
+    end: float | None = None
+    lowpass_hz: float = 20.0
+    span_length: float | None = None  # [m]: report how sigma moves if one more span is left out
+
+
+@dataclass(frozen=True)
+class Scenario:
+    title: str
+    instances: tuple[Instance, ...]
+    connections: tuple[Connection, ...]
+    run: RunSettings
+    evaluation: Evaluation
+    pantographs: tuple[PantographRole, ...]
+    base_dir: Path = Path(".")
+    record: tuple[str, ...] = ()  # further outputs to record ('instance.variable')
+
+    def instance(self, name: str) -> Instance:
+        for inst in self.instances:
+            if inst.name == name:
+                return inst
+        raise ScenarioError(f"no instance '{name}'; instances are {[i.name for i in self.instances]}")
+
+    def with_parameters(self, overrides: dict[str, object]) -> "Scenario":
+        """A copy with 'instance.parameter' values replaced (e.g. from ``--set``)."""
+        insts = {i.name: dict(i.parameters) for i in self.instances}
+        for key, value in overrides.items():
+            inst, var = _split(key)
+            if inst not in insts:
+                raise ScenarioError(f"--set {key}: no instance '{inst}'; instances are {sorted(insts)}")
+            insts[inst][var] = value
+        return replace(self, instances=tuple(replace(i, parameters=insts[i.name]) for i in self.instances))
+
+    def with_run(self, **changes) -> "Scenario":
+        return replace(self, run=_check_run(replace(self.run, **changes)))
+
+    def validate(self, paths: dict[str, Path]) -> dict[str, Path]:
+        """Check names, causality and units against the FMUs at ``paths`` ({instance: FMU
+        file}, e.g. from ``build.resolve_fmus``); returns ``paths``."""
+        missing = [i.name for i in self.instances if i.name not in paths]
+        if missing:
+            raise ScenarioError(f"no FMU file given for instance(s) {missing}")
+        infos = {i.name: model_info(paths[i.name])[2] for i in self.instances}
+        for inst in self.instances:
+            vars_ = infos[inst.name]
+            params = sorted(n for n, v in vars_.items() if v.causality == "parameter")
+            for pname in inst.parameters:
+                v = vars_.get(pname)
+                if v is None or v.causality != "parameter":
+                    raise ScenarioError(f"instance '{inst.name}': no parameter '{pname}'; its "
+                                        f"parameters are {params}")
+        seen_targets = {}
+        for c in self.connections:
+            (si, sv), (ti, tv) = c.split()
+            for inst, var, want in ((si, sv, "output"), (ti, tv, "input")):
+                if inst not in infos:
+                    raise ScenarioError(f"connection {c.source} -> {c.target}: no instance '{inst}'; "
+                                        f"instances are {sorted(infos)}")
+                v = infos[inst].get(var)
+                valid = sorted(n for n, x in infos[inst].items() if x.causality == want)
+                if v is None:
+                    raise ScenarioError(f"connection {c.source} -> {c.target}: instance '{inst}' has no "
+                                        f"variable '{var}'; its {want}s are {valid}")
+                if v.causality != want:
+                    raise ScenarioError(f"connection {c.source} -> {c.target}: '{inst}.{var}' is "
+                                        f"{v.causality}, not an {want}; its {want}s are {valid}")
+                if v.type != "Real":
+                    raise ScenarioError(f"connection {c.source} -> {c.target}: '{inst}.{var}' is "
+                                        f"{v.type}; only Real variables can be connected")
+            us, ut = infos[si][sv].unit, infos[ti][tv].unit
+            if us != ut:
+                raise ScenarioError(f"connection {c.source} -> {c.target}: units differ "
+                                    f"('{us or 'none'}' -> '{ut or 'none'}')")
+            if c.target in seen_targets:
+                raise ScenarioError(f"input {c.target} is connected twice (from {seen_targets[c.target]} "
+                                    f"and {c.source})")
+            seen_targets[c.target] = c.source
+        for role in self.pantographs:
+            for key in ("force", "position", "height", "uplift"):
+                ref = getattr(role, key)
+                if not ref:
+                    continue
+                inst, var = _split(ref)
+                if inst not in infos or var not in infos[inst]:
+                    raise ScenarioError(f"pantograph '{role.name}': {key} = '{ref}' is not a variable "
+                                        f"of the scenario's instances")
+        for ref in self.record:
+            inst, var = _split(ref)
+            v = infos.get(inst, {}).get(var)
+            if v is None or v.causality != "output":
+                outs = sorted(n for n, x in infos.get(inst, {}).items() if x.causality == "output")
+                raise ScenarioError(f"record: '{ref}' is not an output of the scenario's instances"
+                                    + (f"; the outputs of '{inst}' are {outs}" if inst in infos else
+                                       f"; instances are {sorted(infos)}"))
+        return paths
+
+
+def _split(ref: str) -> tuple[str, str]:
+    if not isinstance(ref, str) or "." not in ref:
+        raise ScenarioError(f"'{ref}' must be 'instance.variable'")
+    inst, var = ref.split(".", 1)
+    return inst, var
+
+
+_TOP_KEYS = {"title", "run", "instances", "connections", "pantographs", "evaluation", "record"}
+_RUN_KEYS = set(RunSettings.__dataclass_fields__)
+_EVAL_KEYS = set(Evaluation.__dataclass_fields__)
+
+
+def _unknown(where: str, given, valid) -> None:
+    bad = sorted(set(given) - set(valid))
+    if bad:
+        raise ScenarioError(f"unknown key(s) {bad} in {where}; valid keys are {sorted(valid)}")
+
+
+def _check_run(r: RunSettings) -> RunSettings:
+    def bad(key, val, rng):
+        raise ScenarioError(f"[run] {key} must be {rng} (got {val!r})")
+    if not (isinstance(r.stop_time, (int, float)) and r.stop_time > 0):
+        bad("stop_time", r.stop_time, "> 0 s")
+    if not (isinstance(r.step, (int, float)) and 0 < r.step <= r.stop_time):
+        bad("step", r.step, "in (0, stop_time] s")
+    if r.algorithm not in ALGORITHMS:
+        bad("algorithm", r.algorithm, f"one of {list(ALGORITHMS)}")
+    if not (isinstance(r.tolerance, (int, float)) and r.tolerance > 0):
+        bad("tolerance", r.tolerance, "> 0")
+    if not (isinstance(r.max_iterations, int) and r.max_iterations >= 1):
+        bad("max_iterations", r.max_iterations, "an integer >= 1")
+    if not (isinstance(r.relaxation, (int, float)) and 0 < r.relaxation <= 1.5):
+        bad("relaxation", r.relaxation, "in (0, 1.5]")
+    if not (isinstance(r.record_every, int) and r.record_every >= 1):
+        bad("record_every", r.record_every, "an integer >= 1")
+    return replace(r, stop_time=float(r.stop_time), step=float(r.step), order=tuple(r.order))
+
+
+def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenario") -> Scenario:
+    """Build a :class:`Scenario` from parsed TOML, refusing unknown keys."""
+    _unknown(where, data, _TOP_KEYS)
+    run = data.get("run", {})
+    _unknown(f"{where} [run]", run, _RUN_KEYS)
+    ev = data.get("evaluation", {})
+    _unknown(f"{where} [evaluation]", ev, _EVAL_KEYS)
+    insts = []
+    for i, raw in enumerate(data.get("instances", [])):
+        _unknown(f"{where} [[instances]] #{i + 1}", raw, {"name", "fmu", "parameters"})
+        if "name" not in raw or "fmu" not in raw:
+            raise ScenarioError(f"{where} [[instances]] #{i + 1} needs 'name' and 'fmu'")
+        params = raw.get("parameters", {})
+        if not isinstance(params, dict):
+            raise ScenarioError(f"{where} [[instances]] #{i + 1}: 'parameters' must be a table (got {params!r})")
+        insts.append(Instance(str(raw["name"]), str(raw["fmu"]), dict(params)))
+    if not insts:
+        raise ScenarioError(f"{where} declares no [[instances]]")
+    names = [i.name for i in insts]
+    if len(set(names)) != len(names):
+        raise ScenarioError(f"{where}: instance names must be unique (got {names})")
+    conns = []
+    for c in data.get("connections", []):
+        if not (isinstance(c, (list, tuple)) and len(c) == 2):
+            raise ScenarioError(f"{where}: each connection is ['source.output', 'target.input'] (got {c!r})")
+        conns.append(Connection(str(c[0]), str(c[1])))
+    roles = []
+    for i, raw in enumerate(data.get("pantographs", [])):
+        _unknown(f"{where} [[pantographs]] #{i + 1}", raw, {"name", "force", "position", "height", "uplift"})
+        try:
+            roles.append(PantographRole(str(raw["name"]), str(raw["force"]), str(raw["position"]),
+                                        str(raw.get("height", "")), str(raw.get("uplift", ""))))
+        except KeyError as exc:
+            raise ScenarioError(f"{where} [[pantographs]] #{i + 1} needs '{exc.args[0]}'") from None
+    settings = _check_run(RunSettings(**run))
+    if settings.order:
+        bad = [o for o in settings.order if o not in names]
+        if bad or sorted(settings.order) != sorted(names):
+            raise ScenarioError(f"[run] order must list every instance once: {names} (got {list(settings.order)})")
+    evaluation = Evaluation(**ev)
+    for key in ("start", "end", "lowpass_hz", "span_length"):
+        val = getattr(evaluation, key)
+        if not (val is None and key in ("end", "span_length")) and (
+                isinstance(val, bool) or not isinstance(val, (int, float))):
+            raise ScenarioError(f"[evaluation] {key} must be a number (got {val!r})")
+    if evaluation.lowpass_hz <= 0:
+        raise ScenarioError(f"[evaluation] lowpass_hz must be > 0 Hz (got {evaluation.lowpass_hz})")
+    if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
+                                                   and evaluation.span_length > 0):
+        raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")
+    record = data.get("record", [])
+    if not (isinstance(record, list) and all(isinstance(r, str) for r in record)):
+        raise ScenarioError(f"{where}: 'record' must be a list of 'instance.output' names (got {record!r})")
+    for r in record:
+        _split(r)
+    return Scenario(title=str(data.get("title", "")), instances=tuple(insts), connections=tuple(conns),
+                    run=settings, evaluation=evaluation, pantographs=tuple(roles), base_dir=base_dir,
+                    record=tuple(record))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario TOML file (errors name the file and the key)."""
+    p = Path(path)
+    data = read_toml(p, "scenario file", ScenarioError)
+    return parse_scenario(data, base_dir=p.resolve().parent, where=f"'{p.name}'")

@@ -1,0 +1,70 @@
+"""The base layer every pcosim package builds on: the user-error types, the checks that
+raise them and the TOML reader.
+
+:class:`InputError` is the one base class of every error that the input causes (a scenario,
+a design, a profile, a parameter, an FMU refusing its parameters); the command line reports
+exactly those as one line with exit status 2. Everything else is a bug.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+__all__ = ["InputError", "ParameterError", "require_finite", "require_positive", "require_nonnegative",
+           "require", "read_toml"]
+
+
+class InputError(ValueError):
+    """The input cannot be used as given; the message says which value and what is valid."""
+
+
+class ParameterError(InputError):
+    """A physical parameter is outside its valid range.
+
+    The message names the parameter, the value received and the valid range, e.g.
+    ``parameter 'T' must be > 0 (got -5)``.
+    """
+
+
+def require_finite(name: str, value: float) -> float:
+    """``value`` as a float if finite, else :class:`ParameterError`."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(f"parameter '{name}' must be a finite number (got {value:g})")
+    return value
+
+
+def require_positive(name: str, value: float) -> float:
+    """``value`` as a float if finite and > 0, else :class:`ParameterError`."""
+    value = require_finite(name, value)
+    if value <= 0.0:
+        raise ParameterError(f"parameter '{name}' must be > 0 (got {value:g})")
+    return value
+
+
+def require_nonnegative(name: str, value: float) -> float:
+    """``value`` as a float if finite and >= 0, else :class:`ParameterError`."""
+    value = require_finite(name, value)
+    if value < 0.0:
+        raise ParameterError(f"parameter '{name}' must be >= 0 (got {value:g})")
+    return value
+
+
+def require(name: str, value: float, *, positive: bool) -> float:
+    """:func:`require_positive` (``positive``) or :func:`require_nonnegative`."""
+    return require_positive(name, value) if positive else require_nonnegative(name, value)
+
+
+def read_toml(path, what: str, error: type[InputError] = InputError) -> dict:
+    """Parse a TOML file; a missing, unreadable or malformed file raises ``error`` with a
+    one-line message naming ``what`` it is ("scenario file", "design file", ...)."""
+    p = Path(path)
+    try:
+        return tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise error(f"{what} '{p}' does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{what} '{p}' cannot be read: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{what} '{p}' is not valid TOML: {exc}") from None
