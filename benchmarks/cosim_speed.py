@@ -13,10 +13,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from catenary_model.realization import clear_fit_cache
 from orchestrator.build import REPO_ROOT, build_fmus
 from orchestrator.fmi import FmuInstance
 from orchestrator.run import run_scenario
-from orchestrator.system import load_scenario
+from orchestrator.scenario import load_scenario
 
 
 def call_costs(fmu_dir: Path, n: int = 3000) -> dict:
@@ -69,10 +70,7 @@ def main() -> None:
             sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml")
             if args.quick:
                 sc = sc.with_run(stop_time=10.0)
-            import sys
-            fits = sys.modules.get("catenary_model.realization")
-            if fits is not None:  # the set-up time includes fitting the receptances
-                fits._fit_cached.cache_clear()
+            clear_fit_cache()  # the set-up time includes fitting the receptances
             best, setup = None, None
             for _ in range(2):  # best of two: the first run in a process is often slower
                 t0 = time.perf_counter()

@@ -20,10 +20,8 @@ import numpy as np
 
 from orchestrator.build import REPO_ROOT, build_fmus
 from orchestrator.run import run_scenario
-from orchestrator.system import load_scenario
-
-sys.path.insert(0, str(REPO_ROOT / "tests"))
-from _steady_check import compare  # noqa: E402
+from orchestrator.apps.closed_form import compare
+from orchestrator.scenario import load_scenario
 
 STEPS = [0.004, 0.002, 0.001, 0.0005, 0.00025]
 ALGORITHMS = ["jacobi", "gauss-seidel", "iterative"]

@@ -38,9 +38,7 @@ def _span(n_pan: int, quick: bool, line_length: float) -> tuple[float, float]:
 
 
 def case_solve(mesh: float, quick: bool) -> dict:
-    from catenary_model.design import load_design
-    from catenary_model.fe_dynamics import FEDynamics
-    from catenary_model.fe_model import assemble
+    from catenary_model.fe import FEDynamics, assemble, load_design
     t0 = time.perf_counter()
     m = assemble(load_design("seed"), mesh)
     D = FEDynamics(m, h=1e-3, v=V, x0=1.0, initial_forces=[F_M])
@@ -67,10 +65,10 @@ def case_solve(mesh: float, quick: bool) -> dict:
 
 
 def case_cosim(mesh: float, quick: bool, n_pan: int) -> dict:
-    from catenary_model.design import load_design
+    from catenary_model.fe import load_design
     from orchestrator.build import REPO_ROOT, build_fmus
     from orchestrator.run import run_scenario
-    from orchestrator.system import load_scenario
+    from orchestrator.scenario import load_scenario
     fmu_dir = build_fmus(log=lambda *a, **k: None)["CatenaryFE"].parent
     x0, T = _span(n_pan, quick, load_design("seed").length)
     name = "fe_single.toml" if n_pan == 1 else "fe_double.toml"
@@ -92,9 +90,7 @@ def case_cosim(mesh: float, quick: bool, n_pan: int) -> dict:
 
 
 def case_monolithic(mesh: float, quick: bool, n_pan: int) -> dict:
-    from catenary_model.design import load_design
-    from catenary_model.fe_model import assemble
-    from catenary_model.fe_monolithic import FEMonolithic
+    from catenary_model.fe import FEMonolithic, assemble, load_design
     from pantograph_model.parameters import PantographParameters
     d = load_design("seed")
     x0, T = _span(n_pan, quick, d.length)
@@ -135,7 +131,7 @@ def main(argv=None) -> int:
     ap.add_argument("--one", help=argparse.SUPPRESS)  # internal: run one case in this process
     a = ap.parse_args(argv)
     if a.mesh_size is None:
-        from catenary_model.fe_model import DEFAULT_MESH_SIZE
+        from catenary_model.fe import DEFAULT_MESH_SIZE
         a.mesh_size = DEFAULT_MESH_SIZE
     if a.one:
         print(json.dumps(run_case(a.one, a.mesh_size, a.quick)))

@@ -169,7 +169,6 @@ def best(fn, *args):
 
 def main() -> None:
     t_start = time.perf_counter()
-    sys.path.insert(0, str(REPO))  # a fresh clone without `pip install -e .`
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     log_output_level(CosimLogLevel.WARNING)
 

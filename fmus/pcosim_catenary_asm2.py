@@ -15,9 +15,8 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.analytic import SEED_ASM2
 from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
-from pantograph_model import SEED_UPLIFT
-from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, get_reals, hold_mode,
-                                pin_globals, register_table)
+from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, contact_parameters, get_reals,
+                                hold_mode, pin_globals, register_table)
 
 _TABLE = CATENARY_INTERFACE + [
     ("T", "parameter", "fixed", "N", "string tension", SEED_ASM2.T),
@@ -25,12 +24,7 @@ _TABLE = CATENARY_INTERFACE + [
     ("mu", "parameter", "fixed", "kg/m", "linear density", SEED_ASM2.mu),
     ("alpha", "parameter", "fixed", "1/s", "mass-proportional Rayleigh coefficient", SEED_ASM2.alpha),
     ("beta", "parameter", "fixed", "s", "stiffness-proportional Rayleigh coefficient", SEED_ASM2.beta),
-    ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
-    ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
-    ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
-    ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 0.0),
-    ("F_mean", "parameter", "fixed", "N", "contact force the string is in steady equilibrium with at t = 0",
-     SEED_UPLIFT),
+] + contact_parameters(0.0, "steady") + [
     ("z0_file", "parameter", "fixed", "",
      "initial contact-wire height over one span: file of 'x z' columns (empty: use z0_harmonics)", ""),
     ("z0_harmonics", "parameter", "fixed", "",

@@ -14,10 +14,9 @@ from __future__ import annotations
 import numpy as np
 from pythonfmu import Fmi2Slave
 
-from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE
-from pantograph_model import SEED_UPLIFT
-from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, hold_mode, pin_globals,
-                                register_table)
+from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
+from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, contact_parameters, hold_mode,
+                                pin_globals, register_table)
 
 _TABLE = CATENARY_INTERFACE + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
@@ -26,13 +25,8 @@ _TABLE = CATENARY_INTERFACE + [
     ("dropper_force_min", "output", "continuous", "N",
      "smallest force in a taut dropper, now (slack droppers carry none; never < 0)", 0.0),
     ("n_slack_droppers", "output", "continuous", "", "number of slack droppers, now", 0.0),
-    ("design", "parameter", "fixed", "", "design preset (seed, uniform_string, en50318_2002) or a design TOML file", "seed"),
-    ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
-    ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
-    ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
-    ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", 130.0),
-    ("F_mean", "parameter", "fixed", "N", "contact force the line is in static equilibrium with at t = 0",
-     SEED_UPLIFT),
+    ("design", "parameter", "fixed", "", f"design preset ({', '.join(PRESETS)}) or a design TOML file", "seed"),
+] + contact_parameters(130.0, "static") + [
     ("mesh_size", "parameter", "fixed", "m",
      f"largest element length, in [{MESH_SIZE_RANGE[0]:g}, {MESH_SIZE_RANGE[1]:g}] m", DEFAULT_MESH_SIZE),
     ("input_interpolation", "parameter", "fixed", "",

@@ -11,7 +11,8 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, St
 from pythonfmu.enums import Fmi2Status
 
 __all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
-           "pin_globals", "hold_mode", "get_reals", "set_reals", "CATENARY_INTERFACE", "StateAndRealIO"]
+           "pin_globals", "hold_mode", "get_reals", "set_reals", "CATENARY_INTERFACE", "contact_parameters",
+           "StateAndRealIO"]
 
 _PINS: list = []
 
@@ -45,6 +46,21 @@ CATENARY_INTERFACE = [
     ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its initial height", 0.0),
     ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its initial height", 0.0),
 ]
+
+
+def contact_parameters(x_start: float, start_state: str) -> list:
+    """The parameters of the moving contact points every catenary FMU has: speed, number of
+    pantographs, separation, start position ``x_start`` [m] and the force the line starts in
+    equilibrium with (``start_state``: which equilibrium, e.g. "steady" or "static")."""
+    from pantograph_model import SEED_UPLIFT
+    return [
+        ("speed", "parameter", "fixed", "m/s", "train speed", 300.0 / 3.6),
+        ("n_pantographs", "parameter", "fixed", "", "number of pantographs (1 or 2)", 1),
+        ("L", "parameter", "fixed", "m", "separation of the pantographs (two pantographs)", 200.0),
+        ("x_start", "parameter", "fixed", "m", "position of the trailing (or only) pantograph at t = 0", x_start),
+        ("F_mean", "parameter", "fixed", "N", f"contact force the line is in {start_state} equilibrium with at t = 0",
+         SEED_UPLIFT),
+    ]
 
 
 def hold_mode(input_interpolation: int) -> str:

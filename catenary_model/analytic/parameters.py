@@ -62,10 +62,10 @@ class ASM1Parameters:
     ASM1 is ASM2 with ``beta = 0`` and its own damping coefficient ``c``.
     """
 
-    T: float = 31_500.0  # string tension [N]
-    k: float = 51.15  # support stiffness per unit length [N/m^2]
-    mu: float = 1.4735  # linear density [kg/m]
-    c: float = 0.0125 * 1.4735  # viscous damping of the support per unit length [N s/m^2]
+    T: float = ASM2Parameters.T  # string tension [N]
+    k: float = ASM2Parameters.k  # support stiffness per unit length [N/m^2]
+    mu: float = ASM2Parameters.mu  # linear density [kg/m]
+    c: float = ASM2Parameters.alpha * ASM2Parameters.mu  # viscous damping of the support per unit length [N s/m^2]
 
     def __post_init__(self) -> None:
         require_positive("T", self.T)
@@ -106,7 +106,8 @@ def critical_speed(params: ASM1Parameters | ASM2Parameters) -> float:
 def max_mean_contact_force(speed_kmh):
     """Largest mean contact force allowed for AC lines, F_m = 0.00097 v^2 + 70 [N], v in km/h.
 
-    Paper Eq. 41 (the OCR misprints the coefficient as 0.0097; see the seed notes).
+    Paper Eq. 41 (its OCR reads the coefficient as 0.0097, a misprint: 0.00097 gives the
+    paper's own forces).
     """
     v = np.asarray(speed_kmh, dtype=float)
     return 0.00097 * v**2 + 70.0

@@ -2,7 +2,7 @@
 
 All functions broadcast over ``omega`` [rad/s] and ``v`` [m/s]; displacements are per unit
 force [m/N]. Point 1 is the leading point at ``x = v t + L``, point 2 the trailing one at
-``x = v t`` (see the seed notes).
+``x = v t``.
 """
 from __future__ import annotations
 

@@ -11,7 +11,8 @@
 """
 from .assembly import FEModel, assemble, span_nodes, span_stiffness, vertical_stiffness
 from .design import DESIGN_DIR, PRESETS, CatenaryDesign, DesignError, design_from_dict, load_design
-from .dynamics import HHT_PAPER, ContactLaw, FEDynamics
+from .dynamics import ContactLaw, FEDynamics
+from .hht import HHT_PAPER
 from .elements import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, check_mesh_size
 from .harmonic import contact_field, dominant_wavelength, harmonic_response, windowed_dft
 from .monolithic import FEMonolithic

@@ -71,9 +71,9 @@ class _Builder:
         ``linear``: a string as 2-node elements: tension T / l, exact for point loads at the
         nodes, one dof per node (the band of the assembled matrices stays narrow), and the
         averaged mass m l / 12 [[5, 1], [1, 5]] (half consistent, half lumped), whose
-        dispersion error is O((kh)^4) instead of the consistent mass's O((kh)^2): on the
-        seed line it gives the contact-force sigma of the Hermite string to 0.1 % at 0.5 m,
-        where the consistent mass was 0.7 % off at 350 km/h. Returns None (no slopes)."""
+        dispersion error is O((kh)^4) instead of the consistent mass's O((kh)^2), so the
+        contact-force sigma follows the Hermite string's closely at the default mesh.
+        Returns None (no slopes)."""
         n_el = x.size - 1
         if linear:
             if EI != 0.0:

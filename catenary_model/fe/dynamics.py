@@ -30,12 +30,9 @@ from pantograph_model.stepping import StepError, TimeStepper
 from .assembly import FEModel
 from .banded import BandedCholesky
 from .elements import hermite
+from .hht import HHT_PAPER, effective_weights, predictor_matrix
 
-__all__ = ["HHT_PAPER", "FEDynamics", "ContactLaw"]
-
-
-#: The paper's HHT constants (Appendix A).
-HHT_PAPER = {"alpha": -0.05, "beta": 0.2756, "gamma": 0.55}
+__all__ = ["FEDynamics", "ContactLaw"]
 
 
 class ContactLaw(Protocol):
@@ -100,12 +97,11 @@ class FEDynamics(TimeStepper):
         d = model.design.damping
         self.aR, self.bR = d.alpha, d.beta
         M, K = model.M, model.K
-        dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
-        self.c_m = 1 / (b * dt**2) + (1 + a) * g / (b * dt) * self.aR
-        self.c_k = (1 + a) + (1 + a) * g / (b * dt) * self.bR
+        scheme = (self.h, self.a_hht, self.b_hht, self.g_hht, self.aR, self.bR)
+        self.c_m, self.c_k = effective_weights(*scheme)
         self._lu = BandedCholesky(self.c_m * M + self.c_k * K)
         self._M = M.tocsr()
-        self._C = self._predictor_matrix()
+        self._C = predictor_matrix(*scheme)
         self.window = self._probe_window()
         # droppers: b_j = e_contact - e_carrier; K holds k_j b_j b_j^T; slack removes it.
         # Their K_eff^-1 b_j are local like every K_eff^-1 column: kept as dense windows.
@@ -179,24 +175,17 @@ class FEDynamics(TimeStepper):
         return np.array(out)
 
     # -- droppers ---------------------------------------------------------------------------------
-    def _elongation(self, u: np.ndarray) -> np.ndarray:
-        """b^T u for every dropper: contact-wire minus carrier displacement (> 0 shortens it)."""
-        ci, ti = self._dd[:, 0], self._dd[:, 1]
-        uc = np.where(ci >= 0, u[np.maximum(ci, 0)], 0.0)
-        ut = np.where(ti >= 0, u[np.maximum(ti, 0)], 0.0)
-        return uc - ut
-
     def dropper_tension(self, u: np.ndarray | None = None, v: np.ndarray | None = None, slack=None) -> np.ndarray:
         """Force in every dropper [N], > 0 pulling (0 when slack): its static tension, less
         k times its shortening, less its share of the stiffness-proportional damping
         (beta_R k times the shortening rate): what a rope cannot turn into a push."""
         if u is None and v is None:  # the state: v = c_v u - vhat, by index
-            e = self._elongation(self.u)
-            e_v = self.g_hht / (self.b_hht * self.h) * e - self._elongation(self._pred[1])
+            e = self._bt_all(self.u)
+            e_v = self.g_hht / (self.b_hht * self.h) * e - self._bt_all(self._pred[1])
         else:
             u = self.u if u is None else u
-            e = self._elongation(u)
-            e_v = self._elongation(self.vel if v is None else v)
+            e = self._bt_all(u)
+            e_v = self._bt_all(self.vel if v is None else v)
         T = self._T0 - self._dk * (e + self.bR * e_v)
         return np.where(self.slack if slack is None else slack, 0.0, T)
 
@@ -309,8 +298,8 @@ class FEDynamics(TimeStepper):
         taut) are T_base + T_unit @ F for contact forces F."""
         c_v = self.g_hht / (self.b_hht * self.h)  # v_n+1 = c_v u_n+1 - vhat
         k, bR = self._dk, self.bR
-        e0 = self._elongation(u_base)
-        T_base = self._T0 - k * (e0 + bR * (c_v * e0 - self._elongation(self._vhat)))
+        e0 = self._bt_all(u_base)
+        T_base = self._T0 - k * (e0 + bR * (c_v * e0 - self._bt_all(self._vhat)))
         T_unit = np.zeros((self._T0.size, len(units)))
         dx = self.model.config.dropper_x  # increasing
         xdof = self.model.dof_x
@@ -361,28 +350,6 @@ class FEDynamics(TimeStepper):
     def _check_step(self, h: float) -> None:
         if abs(h - self.h) > 1e-12 * self.h:
             raise ParameterError(f"the FE catenary was factorised for steps of {self.h:g} s (got {h:g} s)")
-
-    # The state is u_n and the step's Newmark predictors (ahat_n, vhat_n), from which
-    #   a_n = u_n / (beta dt^2) - ahat_n,   v_n = gamma / (beta dt) u_n - vhat_n;
-    # the next step's predictors and the mass and stiffness parts of its right-hand side are
-    # one (4 x 3) combination of them (a single pass over the state) and one sparse product.
-    def _predictor_matrix(self) -> np.ndarray:
-        """Rows: ahat', vhat', p - (c_m / c_k) q and q / c_k, on (u, ahat, vhat), where the HHT
-        right-hand side is f + M p + K q. As K = (K_eff - c_m M) / c_k,
-
-            K_eff^-1 (f + M p + K q) = K_eff^-1 (f + M (p - c_m / c_k q)) + q / c_k:
-
-        one sparse product (M's) per step instead of two."""
-        dt, a, b, g = self.h, self.a_hht, self.b_hht, self.g_hht
-        aR, bR = self.aR, self.bR
-        # on (u, v, a): the predictors, then the mass part p and the stiffness part q
-        ah = np.array([1 / (b * dt**2), 1 / (b * dt), (0.5 - b) / b])
-        vh = np.array([g / (b * dt), g / b - 1, g * dt * (0.5 - b) / b - dt * (1 - g)])
-        rm = ah + (1 + a) * aR * vh + np.array([0.0, a * aR, 0.0])
-        rk = (1 + a) * bR * vh + np.array([a, a * bR, 0.0])
-        uva = np.array([[1.0, 0.0, 0.0], [g / (b * dt), 0.0, -1.0], [1 / (b * dt**2), -1.0, 0.0]])
-        rows = np.vstack([ah, vh, rm - self.c_m / self.c_k * rk, rk / self.c_k])
-        return rows @ uva  # on (u, ahat, vhat)
 
     def _predictors_at_rest(self, u: np.ndarray) -> np.ndarray:
         """(ahat, vhat) for which v = a = 0 at displacement u."""
@@ -436,10 +403,10 @@ class FEDynamics(TimeStepper):
         seen = []
         murty = False
         c_v = self.g_hht / (self.b_hht * self.h)  # v_n+1 = c_v u_n+1 - vhat
-        e_vhat = self._elongation(self._vhat)
+        e_vhat = self._bt_all(self._vhat)
         for _ in range(self.max_slack_iterations + 4 * slack.size):
             u_new = solve(slack)
-            e = self._elongation(u_new)
+            e = self._bt_all(u_new)
             T = self._T0 - self._dk * (e + self.bR * (c_v * e - e_vhat))  # elastic + damping
             new_slack = T < -1e-9 * self._T0
             wrong = np.flatnonzero(new_slack != slack)
@@ -483,6 +450,10 @@ class FEDynamics(TimeStepper):
         return self._woodbury(u1, slack)
 
     # b_j and K_eff^-1 b_j of the droppers, by index (b_j = e_contact - e_carrier; -1: fixed)
+    def _bt_all(self, vec: np.ndarray) -> np.ndarray:
+        """b^T vec for every dropper: contact-wire minus carrier value (> 0 shortens it)."""
+        return self._bt(vec, slice(None))
+
     def _bt(self, vec: np.ndarray, S) -> np.ndarray:
         """b_j^T vec for the droppers S."""
         ci, ti = self._dd[S, 0], self._dd[S, 1]

@@ -5,9 +5,9 @@ moving-frame receptance as a rational model times a transport delay and measures
 error; :mod:`.stepper` steps the fitted poles exactly (:class:`ASM2Realization`, a
 :class:`~pantograph_model.stepping.TimeStepper`).
 """
-from .fit import ReceptanceFit, fit_receptance, resonance_frequency_hz
+from .fit import ReceptanceFit, clear_fit_cache, fit_receptance, resonance_frequency_hz
 from .stepper import ASM2Realization
 from .vectfit import RationalModel, vector_fit
 
-__all__ = ["RationalModel", "vector_fit", "ReceptanceFit", "fit_receptance", "resonance_frequency_hz",
+__all__ = ["RationalModel", "vector_fit", "ReceptanceFit", "fit_receptance", "clear_fit_cache", "resonance_frequency_hz",
            "ASM2Realization"]

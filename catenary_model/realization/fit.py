@@ -23,7 +23,7 @@ from ..analytic.parameters import ASM2Parameters, critical_speed
 from ..analytic.receptance import receptances
 from .vectfit import RationalModel, vector_fit
 
-__all__ = ["ReceptanceFit", "fit_receptance", "resonance_frequency_hz"]
+__all__ = ["ReceptanceFit", "fit_receptance", "clear_fit_cache", "resonance_frequency_hz"]
 
 _FLOOR = 1e-2  # errors are relative to max(|H|, _FLOOR |H11|): couplings below 1 % of H11 count absolutely
 _MIN_DELAY = 0.02  # [s] a delay is 0 or at least this (>= 2 communication steps up to 10 ms)
@@ -159,3 +159,8 @@ def fit_receptance(params: ASM2Parameters, v: float, which: str = "11", L: float
                              f"{critical_speed(params):.1f} m/s for the ASM2 realisation (got {v:g})")
     return _fit_cached(astuple(params), float(v), float(L) if which != "11" else 0.0, which,
                        float(tol))
+
+
+def clear_fit_cache() -> None:
+    """Forget the fits made so far (:func:`fit_receptance` caches them per arguments)."""
+    _fit_cached.cache_clear()

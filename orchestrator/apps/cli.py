@@ -23,6 +23,7 @@ import traceback
 
 import numpy as np
 
+from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
 from pantograph_model.base import InputError
 
@@ -84,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--harmonic", type=analytic.harmonic_argument, action="append",
                     metavar="N:AMP_MM[:PHASE_DEG]", help="a harmonic of the height instead of a file (repeatable)")
     st.add_argument("--span-m", type=float, default=None,
-                    help="span length [m] (default: from the profile file, or 65 with --harmonic)")
+                    help=f"span length [m] (default: from the profile file, or {DEFAULT_SPAN_LENGTH:g} with --harmonic)")
     st.add_argument("--pantographs", type=int, choices=(1, 2), default=1)
     st.add_argument("--separation-m", type=float, default=None, help="L [m] > 0 between the pantographs")
     st.add_argument("--mean-force", type=float, default=None,

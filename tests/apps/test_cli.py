@@ -187,3 +187,35 @@ def test_fe_static_bad_input(tmp_path, capsys, args, msg):
     assert main(["fe", "static", "--out", str(tmp_path)] + args) == 2
     err = capsys.readouterr().err.strip()
     assert msg in err and err.count("\n") == 0
+
+
+def test_input_errors_exit_2_and_bugs_exit_1_with_a_traceback(monkeypatch, capsys):
+    """Exactly the errors of the input (InputError) are one line and exit 2; anything else is
+    a bug: its traceback and exit 1."""
+    from orchestrator.apps import analytic
+
+    def bad_input(a):
+        raise cm.InputError("parameter 'x' must be > 0 (got -1)")
+
+    def bug(a):
+        raise TypeError("unsupported operand type(s) for +: 'int' and 'str'")
+
+    argv = ["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "10"]
+    monkeypatch.setattr(analytic, "cmd_receptance", bad_input)
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and err == "pcosim: error: parameter 'x' must be > 0 (got -1)\n"
+    monkeypatch.setattr(analytic, "cmd_receptance", bug)
+    code, _, err = run(capsys, *argv)
+    assert code == 1 and "Traceback (most recent call last)" in err and "TypeError: unsupported operand" in err
+    assert "internal error" in err.splitlines()[-1]
+
+
+def test_every_user_error_type_derives_from_input_error():
+    from catenary_model.fe import DesignError
+    from orchestrator.fmi import FmuRefusedError
+    from orchestrator.scenario import ScenarioError
+    import pantograph_model as pm
+
+    for err in (cm.ParameterError, cm.ProfileError, DesignError, ScenarioError, FmuRefusedError, pm.ParameterError):
+        assert issubclass(err, cm.InputError), err
+    assert cm.ParameterError is pm.ParameterError  # one class, one home

@@ -86,7 +86,7 @@ def _reference_hht_with_slack(model, x0, F0, F1, n_steps, h=1e-3, hht=None):
     stiffness, damping and static tension taken out of freshly assembled sparse matrices, a
     direct sparse solve per trial active set (no Woodbury, no local windows, no caching)."""
     import scipy.sparse as sp
-    from catenary_model.fe.dynamics import HHT_PAPER
+    from catenary_model.fe import HHT_PAPER
     c = {**HHT_PAPER, **(hht or {})}
     al, be, ga = c["alpha"], c["beta"], c["gamma"]
     M, K = model.M.tocsc(), model.K.tocsc()

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from tests.helpers import TEST_FMUS
-from tests.helpers.steady_check import harmonics_of_record
+from orchestrator.stats import harmonics_of_record
 
 import catenary_model as cm
 from catenary_model.fe.design import load_design

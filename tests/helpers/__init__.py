@@ -1,5 +1,5 @@
 """Test helpers: harmonic analysis of records (:mod:`.harmonic`), quadrature of Eq. 8
-(:mod:`.quadrature`), runs compared with the closed form (:mod:`.steady_check`), and test-only
+(:mod:`.quadrature`) and test-only
 FMU scripts (``fmus/``, built by the tests that use them)."""
 from pathlib import Path
 

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 from tests.helpers import TEST_FMUS
-from tests.helpers.steady_check import compare
+from orchestrator.apps.closed_form import compare
 
 from orchestrator.build import REPO_ROOT, FmuSpec, build_fmu, resolve_fmus
 from orchestrator.apps.cli import main

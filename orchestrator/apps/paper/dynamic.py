@@ -128,7 +128,7 @@ def fig14_15(detail, cos, steady, steady_paper, span: float):
         x, Flp = np.asarray(r["record"]["x"]), np.asarray(r["record"]["F_lp"])
         sel = (x >= span0 - 1e-9) & (x < span0 + span - 1e-9)
         xs, Fs = x[sel] - span0, Flp[sel]
-        # the closed form's phases refer to x = v t measured from a support (x mod 65 m)
+        # the closed form's phases refer to x = v t measured from a support (x mod the span)
         Fa = sr.time_history(xs / sr.speed)[0]
         x_fine = np.linspace(0.0, span, 651)
         # how far the FE history is shifted against ASM2's: the shift s [m] of the best

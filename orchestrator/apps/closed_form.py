@@ -1,18 +1,24 @@
-"""Steady harmonics of a co-simulated contact force, against the closed form (Eqs. 24-30)."""
+"""A co-simulation of the ``CatenaryASM2`` FMU against the closed form: the steady
+harmonics and sigma of its contact forces (Eqs. 24-30, 45), pantograph by pantograph."""
+from __future__ import annotations
+
 import numpy as np
 
 import catenary_model as cm
-from orchestrator.stats import harmonics_of_record
 from pantograph_model import LumpedPantograph, PantographParameters
 
-__all__ = ["scenario_profile", "compare", "harmonics_of_record"]
+from ..stats import harmonics_of_record
+
+__all__ = ["scenario_profile", "compare"]
 
 
-def scenario_profile(sc):
+def scenario_profile(sc) -> cm.HeightProfile:
+    """The initial height of a scenario's ``catenary`` instance given by ``z0_harmonics``
+    (with the FMU's defaults for what the scenario leaves out)."""
     p = sc.instance("catenary").parameters
     amps = cm.parse_harmonics(p["z0_harmonics"])
-    return cm.harmonic_profile(p.get("span_length", 65.0), amps, mean=p.get("z0_mean", 5.3),
-                               samples=max(520, 4 * max(amps) + 8))
+    return cm.harmonic_profile(p.get("span_length", cm.analytic.profile.DEFAULT_SPAN_LENGTH), amps,
+                               mean=p.get("z0_mean", 5.3), samples=max(520, 4 * max(amps) + 8))
 
 
 def compare(result, pantograph=None, t_start=None):
