@@ -71,12 +71,12 @@ def main() -> None:
             if args.quick:
                 sc = sc.with_run(stop_time=10.0)
             clear_fit_cache()  # the set-up time includes fitting the receptances
-            best, setup = None, None
+            best, setups = None, []
             for _ in range(2):  # best of two: the first run in a process is often slower
                 t0 = time.perf_counter()
                 res = run_scenario(sc, build_dir=fmu_dir, progress=False)
                 total = time.perf_counter() - t0
-                setup = res.summary["setup_time_s"] if setup is None else setup
+                setups.append(res.summary["setup_time_s"])  # the second run finds the fits cached
                 if best is None or res.summary["wall_time_s"] < best[0].summary["wall_time_s"]:
                     best = (res, total)
             res, total = best
@@ -84,7 +84,7 @@ def main() -> None:
             result[name] = {
                 "algorithm": s["settings"]["algorithm"], "step_s": s["settings"]["step_s"],
                 "simulated_s": s["simulated_time_s"], "wall_s": round(s["wall_time_s"], 3),
-                "setup_s_first_run": round(setup, 3), "setup_s_cached_fits": round(s["setup_time_s"], 3),
+                "setup_s_first_run": round(setups[0], 3), "setup_s_cached_fits": round(setups[1], 3),
                 "total_s": round(total, 3),
                 "us_per_step": round(1e6 * s["wall_time_s"] / max(1, s["steps"]), 1),
                 "iterations_per_step": s["iterations_per_step"]["mean"],

@@ -21,6 +21,7 @@ import numpy as np
 from orchestrator.build import REPO_ROOT, build_fmus
 from orchestrator.run import run_scenario
 from orchestrator.apps.closed_form import compare
+from orchestrator.plots import pyplot
 from orchestrator.scenario import load_scenario
 
 STEPS = [0.004, 0.002, 0.001, 0.0005, 0.00025]
@@ -94,9 +95,7 @@ def main() -> None:
             lines.append(f"| {algo} | {r['step_s'] * 1e3:g} | {r['harmonics_vs_closed_form']:.2e} | {o1} | "
                          f"{r['harmonics_vs_fine']:.2e} | {o2} | {r['sigma_vs_closed_form']:.2e} |")
     (out / "convergence.md").write_text("\n".join(lines) + "\n")
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.6), layout="constrained")
     for algo, rows in table.items():
         hs = [r["step_s"] * 1e3 for r in rows if "harmonics_vs_fine" in r]

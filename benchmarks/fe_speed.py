@@ -22,8 +22,10 @@ import time
 
 import numpy as np
 
+from catenary_model import max_mean_contact_force
+
 V = 300 / 3.6  # m/s
-F_M = 0.00097 * 300**2 + 70  # N, Eq. 41
+F_M = float(max_mean_contact_force(300.0))  # N, Eq. 41
 L_SEP = 200.0  # m
 CASES = ("solve", "cosim_1", "monolithic_1", "cosim_2", "monolithic_2")
 

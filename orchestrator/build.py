@@ -80,6 +80,8 @@ def _digest(spec: FmuSpec) -> str:
 
 
 def _stamp(fmu: Path) -> str | None:
+    """The source digest an FMU was built from; None for a file that is no FMU of this build
+    (missing, unreadable, without a stamp): it is then rebuilt."""
     try:
         with zipfile.ZipFile(fmu) as z:
             return json.loads(z.read("resources/pcosim_build.json"))["sources_sha256"]

@@ -1,10 +1,8 @@
 """The co-simulation master through fmpy: validation, runs checked against the closed form,
 a drop-in pantograph, faults and interruption."""
 import json
-import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -152,16 +150,20 @@ def test_fmu_failing_mid_run_keeps_what_was_recorded(tmp_path, fmu_dir):
 
 
 def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir):
+    """A real SIGINT (Ctrl-C) arrives while the FMUs step at t = 1 s (sent by a test FMU to
+    its own process): the run ends between two steps, exit 130, what was recorded written."""
+    fmu, _ = build_fmu(FmuSpec("InterruptingPantograph", str(TEST_FMUS / "pcosim_test_interrupting.py"),
+                               ("pantograph_model",)), tmp_path)
+    p = tmp_path / "interrupted.toml"
+    p.write_text(SINGLE.read_text().replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"'))
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "run", str(SINGLE), "--out", str(out),
-                             "--build-dir", str(fmu_dir), "--stop-time", "3000", "--no-progress"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(8.0)  # past start-up: the run itself takes minutes
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
+    proc = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(p), "--out", str(out),
+                           "--build-dir", str(fmu_dir), "--stop-time", "3000", "--no-progress"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 130, proc.stderr
+    assert "interrupted by the user" in proc.stderr and "recorded data kept" in proc.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "interrupted" and 0 < s["steps"] < 750_000
+    assert s["status"] == "interrupted" and s["steps"] == 250  # stopped after the step ending at 1 s
     assert np.load(out / "results.npz")["time"].size == s["steps"] + 1
 
 
