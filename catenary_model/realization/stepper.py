@@ -100,7 +100,7 @@ class ASM2Realization(TimeStepper):
     """ASM2 string under one or two moving contact forces, stepped in time.
 
     Inputs are the contact forces [N] of pantograph 1 (and 2); outputs the wire
-    displacements [m] under them (point 1 leads at x = v t + L, point 2 trails at x = v t).
+    displacements [m] under them; point 1 leads at x = v t + L, point 2 trails at x = v t.
     The state starts at the steady deflection under ``mean_forces``.
 
     Parameters
