@@ -15,15 +15,23 @@ The master, in roles as in libcosim:
 The applications are in :mod:`orchestrator.apps`: the ``pcosim`` command line, the analytic
 demo, the static FE analyses and the seed paper's figures.
 """
-from .algorithms import ALGORITHMS, GaussSeidel, Iterative, Jacobi, make_algorithm
-from .build import FMU_SPECS, build_fmus, resolve_fmus
-from .execution import Execution, RunOutcome, simulate
-from .fmi import FmuError, FmuInstance, FmuRefusedError
-from .observers import ProgressBar, Recorder
-from .run import RunResult, run_scenario
-from .scenario import Scenario, ScenarioError, load_scenario, parse_scenario
+import importlib
 
-__all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "FMU_SPECS", "build_fmus",
-           "resolve_fmus", "FmuError", "FmuRefusedError", "FmuInstance", "Execution", "RunOutcome",
-           "simulate", "ALGORITHMS", "Jacobi", "GaussSeidel", "Iterative", "make_algorithm", "Recorder",
-           "ProgressBar", "RunResult", "run_scenario"]
+#: The public names and the module of each; imported when first used, so that a command
+#: loads only what it needs (the FMI libraries, scipy.signal, ...).
+_EXPORTS = {
+    "Scenario": "scenario", "ScenarioError": "scenario", "load_scenario": "scenario",
+    "parse_scenario": "scenario", "FMU_SPECS": "build", "build_fmus": "build", "resolve_fmus": "build",
+    "FmuError": "fmi", "FmuRefusedError": "fmi", "FmuInstance": "fmi", "Execution": "execution",
+    "RunOutcome": "execution", "simulate": "execution", "ALGORITHMS": "algorithms", "Jacobi": "algorithms",
+    "GaussSeidel": "algorithms", "Iterative": "algorithms", "make_algorithm": "algorithms",
+    "Recorder": "observers", "ProgressBar": "observers", "RunResult": "run", "run_scenario": "run",
+}
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'orchestrator' has no attribute {name!r}")
+    return getattr(importlib.import_module(f".{module}", __name__), name)

@@ -2,13 +2,13 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, sosfiltfilt
 
 __all__ = ["lowpass", "en50317_statistics", "window_max", "window_sensitivity", "harmonics_of_record"]
 
 
 def lowpass(t: np.ndarray, F: np.ndarray, cutoff_hz: float = 20.0) -> np.ndarray:
     """Zero-phase 4th-order Butterworth low-pass of a uniformly sampled record (EN 50317: 20 Hz)."""
+    from scipy.signal import butter, sosfiltfilt  # a heavy import, needed only here
     dt = float(np.median(np.diff(t)))
     nyq = 0.5 / dt
     if cutoff_hz >= nyq:

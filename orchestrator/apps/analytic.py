@@ -13,22 +13,8 @@ import pantograph_model as pm
 from ..plots import pyplot
 from .common import cx, out_dir
 
-__all__ = ["add_string_options", "harmonic_argument", "cmd_receptance", "cmd_steady", "cmd_analytic_demo",
+__all__ = ["harmonic_argument", "cmd_receptance", "cmd_steady", "cmd_analytic_demo",
            "MAX_SPEED_KMH", "MAX_FREQ_HZ"]
-
-
-def add_string_options(p: argparse.ArgumentParser) -> None:
-    d = cm.SEED_ASM2
-    g = p.add_argument_group("ASM2 string (defaults: the paper's fitted values)")
-    g.add_argument("--tension", type=float, default=d.T, metavar="N", help=f"T [N] (default {d.T:g})")
-    g.add_argument("--support-stiffness", type=float, default=d.k, metavar="N_per_m2",
-                   help=f"k [N/m^2] (default {d.k:g})")
-    g.add_argument("--density", type=float, default=d.mu, metavar="KG_PER_M",
-                   help=f"mu [kg/m] (default {d.mu:g})")
-    g.add_argument("--alpha", type=float, default=d.alpha, metavar="A",
-                   help=f"Rayleigh alpha [1/s] (default {d.alpha:g})")
-    g.add_argument("--beta", type=float, default=d.beta, metavar="B",
-                   help=f"Rayleigh beta [s] (default {d.beta:g})")
 
 
 #: Upper ends of the ranges the command line accepts (far beyond any catenary).

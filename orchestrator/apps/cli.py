@@ -18,19 +18,44 @@ a bug: its traceback is printed and the exit status is 1.
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import traceback
 
 import numpy as np
 
+from catenary_model.analytic import SEED_ASM2
 from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
 from pantograph_model.base import InputError
 
 from ..algorithms import ALGORITHMS
-from . import analytic, cosim, fe_static, paper
 
 __all__ = ["main", "build_parser"]
+
+
+def _string_options(p: argparse.ArgumentParser) -> None:
+    """The ASM2 string's parameters as options, defaulting to the paper's fitted values."""
+    d = SEED_ASM2
+    g = p.add_argument_group("ASM2 string (defaults: the paper's fitted values)")
+    g.add_argument("--tension", type=float, default=d.T, metavar="N", help=f"T [N] (default {d.T:g})")
+    g.add_argument("--support-stiffness", type=float, default=d.k, metavar="N_per_m2",
+                   help=f"k [N/m^2] (default {d.k:g})")
+    g.add_argument("--density", type=float, default=d.mu, metavar="KG_PER_M",
+                   help=f"mu [kg/m] (default {d.mu:g})")
+    g.add_argument("--alpha", type=float, default=d.alpha, metavar="A",
+                   help=f"Rayleigh alpha [1/s] (default {d.alpha:g})")
+    g.add_argument("--beta", type=float, default=d.beta, metavar="B",
+                   help=f"Rayleigh beta [s] (default {d.beta:g})")
+
+
+def _app(module: str, name: str):
+    """The function ``name`` of the application module ``module``, imported when first called
+    (a command loads only what it needs)."""
+    def call(*args):
+        return getattr(importlib.import_module(f"{__package__}.{module}"), name)(*args)
+    call.__name__ = name
+    return call
 
 
 class _Parser(argparse.ArgumentParser):
@@ -49,12 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
                                        "single-pantograph scenario at 300 km/h")
     demo.add_argument("--out", default="results/demo", help="output folder (default results/demo)")
     demo.add_argument("--no-progress", action="store_true", help="no progress bar")
-    demo.set_defaults(func=cosim.cmd_demo)
+    demo.set_defaults(func=_app("cosim", "cmd_demo"))
 
     build = sub.add_parser("build", help="build the FMUs with pythonfmu (only what changed)")
     build.add_argument("--dir", default=None, help="output folder (default fmus/build)")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
-    build.set_defaults(func=cosim.cmd_build)
+    build.set_defaults(func=_app("cosim", "cmd_build"))
 
     run = sub.add_parser("run", help="run a co-simulation scenario (TOML)")
     run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml")
@@ -66,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
     run.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.set_defaults(func=cosim.cmd_run)
+    run.set_defaults(func=_app("cosim", "cmd_run"))
 
     ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
     asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")
@@ -75,14 +100,14 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], >= 0")
     rec.add_argument("--freq-hz", type=float, required=True, help="Omega/(2 pi) [Hz], any real value")
     rec.add_argument("--separation-m", type=float, default=0.0, help="L [m], >= 0 (default 0)")
-    analytic.add_string_options(rec)
+    _string_options(rec)
     rec.add_argument("--json", action="store_true", help="print one JSON object")
-    rec.set_defaults(func=analytic.cmd_receptance)
+    rec.set_defaults(func=_app("analytic", "cmd_receptance"))
 
     st = asub.add_parser("steady", help="steady contact forces and sigma of one or two pantographs")
     st.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], > 0")
     st.add_argument("--profile", help="initial contact-wire height over one span (x [m], z [m] columns)")
-    st.add_argument("--harmonic", type=analytic.harmonic_argument, action="append",
+    st.add_argument("--harmonic", type=_app("analytic", "harmonic_argument"), action="append",
                     metavar="N:AMP_MM[:PHASE_DEG]", help="a harmonic of the height instead of a file (repeatable)")
     st.add_argument("--span-m", type=float, default=None,
                     help=f"span length [m] (default: from the profile file, or {DEFAULT_SPAN_LENGTH:g} with --harmonic)")
@@ -92,14 +117,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="F_m [N] (default: 0.00097 v^2 + 70, Eq. 41); does not change sigma")
     st.add_argument("--fmax-hz", type=float, default=20.0, help="harmonics kept, Omega_n < 2 pi fmax (default 20)")
     st.add_argument("--pantograph", help="TOML file with a [pantograph] table (m, c, k, k_h); default: seed 3-mass")
-    analytic.add_string_options(st)
+    _string_options(st)
     st.add_argument("--out", help="also write contact_force.csv/.png and steady.json to this folder")
     st.add_argument("--json", action="store_true", help="print one JSON object")
-    st.set_defaults(func=analytic.cmd_steady)
+    st.set_defaults(func=_app("analytic", "cmd_steady"))
 
     ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
     ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
-    ad.set_defaults(func=analytic.cmd_analytic_demo)
+    ad.set_defaults(func=_app("analytic", "cmd_analytic_demo"))
 
     fe = sub.add_parser("fe", help="finite-element catenary analyses")
     fsub = fe.add_subparsers(dest="fe_command", required=True, metavar="SUBCOMMAND")
@@ -110,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     fst.add_argument("--out", required=True, help="output folder")
     fst.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",
                      help=f"largest element length [m], in [{lo:g}, {hi:g}] (default {DEFAULT_MESH_SIZE:g})")
-    fst.set_defaults(func=fe_static.cmd_fe_static)
+    fst.set_defaults(func=_app("fe_static", "cmd_fe_static"))
 
     pap = sub.add_parser("paper", help="the seed paper's FE figures beside ASM2 (static part: Figs. 7, 8, "
                                        "10-13, Table 1; dynamic part: Figs. 14-16, 18), PNG and paper.json")
@@ -124,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     pap.add_argument("--quick", action="store_true",
                      help="dynamic part: 3 speeds and 2 separations only (a check, not the figures)")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    pap.set_defaults(func=paper.cmd_paper)
+    pap.set_defaults(func=_app("paper", "cmd_paper"))
     return parser
 
 
