@@ -18,8 +18,9 @@ class Algorithm:
 
     Before the FMUs leave initialisation the execution asks :meth:`parameter_defaults` for
     parameter values the algorithm wants of each instance (the scenario's values win), and
-    calls :meth:`prepare` once after initialisation; :meth:`step` returns the number of
-    sweeps the step took.
+    calls :meth:`prepare` once after initialisation; :meth:`step` advances the FMUs from
+    ``exe.time`` by ``exe.step_size`` and returns the number of sweeps it took (the execution
+    then moves its time on).
     """
 
     name = ""
@@ -51,7 +52,6 @@ class Jacobi(Algorithm):
             node.inst.do_step(t, h)
         for node in nodes:
             node.out = node.get_out()
-        exe.tick += exe.step_ticks
         return 1
 
 
@@ -72,7 +72,6 @@ class GaussSeidel(Algorithm):
                 node.set_in(node.gather(nodes))
             node.inst.do_step(t, h)
             node.out = node.get_out()
-        exe.tick += exe.step_ticks
         return 1
 
 
@@ -197,7 +196,6 @@ class Iterative(Algorithm):
         if 0.0 < omega < 2.0:
             self.omega = omega
         self._prev = u0
-        exe.tick += exe.step_ticks
         return it
 
 

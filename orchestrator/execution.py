@@ -171,6 +171,7 @@ def simulate(exe: Execution, algorithm, observers, n_steps: int) -> RunOutcome:
             if stop:
                 raise KeyboardInterrupt
             iters[k - 1] = algorithm.step(exe)
+            exe.tick += exe.step_ticks
             for obs in observers:
                 obs.observe(exe, k)
             out.steps = k
