@@ -10,7 +10,7 @@ from pantograph_model.base import ParameterError
 from ..common import out_dir
 from .reference import JOBS_RANGE
 
-__all__ = ["fmt", "check_table", "cmd_paper"]
+__all__ = ["fmt", "check_table", "static_tables", "dynamic_tables", "cmd_paper"]
 
 
 def fmt(v) -> str:
@@ -21,12 +21,64 @@ def fmt(v) -> str:
         return ", ".join(map(str, v))
     return str(v) if isinstance(v, (str, int)) else f"{v:.5g}"
 
+
 def check_table(checks) -> list[str]:
     """The comparison rows of a part (its ``checks`` in paper.json) as lines of text."""
     lines = [f"  {'quantity':<32} {'ours':>10} {'paper':>10}  {'target':<28} ok"]
     for c in checks:
         ok = "-" if c["pass"] is None else "yes" if c["pass"] else "NO"
         lines.append(f"  {c['quantity']:<32} {fmt(c['ours']):>10} {fmt(c['paper']):>10}  {c['target']:<28} {ok}")
+    return lines
+
+
+def static_tables(s: dict, mesh_size: float, folder) -> list[str]:
+    """The static part's summary line and comparison table, from its numbers ``s``."""
+    lines = []
+    lines.append(f"paper, static part (seed line, mesh {mesh_size:g} m, {s['timings']['total_s']:.1f} s): "
+                 f"{', '.join(s['figures'] + s['files'])}, paper.json in {folder}/")
+    lines += check_table(s["checks"])
+    return lines
+
+
+def dynamic_tables(d: dict, mesh_size: float, jobs: int, quick: bool, folder) -> list[str]:
+    """The dynamic part's summary, its Fig. 16, 14-15 and 18 tables and its comparison table,
+    from its numbers ``d``."""
+    lines = []
+    tm = d["timings"]
+    lines.append(f"paper, dynamic part (seed line, mesh {mesh_size:g} m, {jobs} job(s)"
+                 f"{', quick' if quick else ''}, {tm['total_s']:.1f} s): {', '.join(d['figures'])}, "
+                 f"paper.json in {folder}/")
+    f16 = d["fig16"]
+    lines.append(f"  {'v [km/h]':>8} {'F_m [N]':>8} {'sigma FE':>9} {'ASM2 ours':>9} {'ASM2 paper':>10} "
+                 f"{'FE/ASM2':>8} {'loss %':>7} {'window':>7} {'wall s':>7}")
+    for i, v in enumerate(f16["speed_kmh"]):
+        r = f16["fe_runs"][i]
+        wc = r.get("window_check") or {}
+        lines.append(f"  {v:>8} {f16['F_mean_N'][i]:>8.1f} {fmt(f16['sigma_fe_N'][i]):>9} "
+                     f"{f16['sigma_asm2_N'][i]:>9.3f} {f16['sigma_asm2_paper_values_N'][i]:>10.3f} "
+                     f"{fmt(f16['ratio_fe_to_asm2'][i]):>8} {fmt(r.get('contact_loss_pct')):>7} "
+                     f"{'<1 %' if wc.get('under_1_pct') else '-':>7} {fmt(r.get('wall_s')):>7}")
+    lines.append(f"  Figs 14-15 (span {fmt(d['settings']['fig15_span_m'][0])}-{fmt(d['settings']['fig15_span_m'][1])} m):")
+    lines.append(f"  {'v [km/h]':>8} {'sigma_n FE':>10} {'sigma ASM2':>10} {'mean/F_m-1':>10} {'corr':>6} "
+                 f"{'best shift m':>12} {'corr there':>10}")
+    for v, g in d["fig15"].items():
+        h = d["fig14"][v]
+        lines.append(f"  {v:>8} {h['sigma_fe_from_harmonics_N']:>10.5g} {h['sigma_asm2_N']:>10.5g} "
+                     f"{g['mean_fe_rel_to_F_mean']:>10.2%} {fmt(g['correlation_fe_asm2']):>6} "
+                     f"{g['best_shift_m']:>12g} {fmt(g['correlation_at_best_shift']):>10}")
+    lines.append(f"  Fig 18 (trailing pantograph, L = {fmt(d['settings']['separations_m'][0])}-"
+                 f"{fmt(d['settings']['separations_m'][-1])} m, {len(d['settings']['separations_m'])} values):")
+    lines.append(f"  {'v [km/h]':>8} {'mean FE':>9} {'mean ASM2':>9} {'FE/ASM2':>8} {'corr':>6} "
+                 f"{'L min FE':>8} {'L min ASM2':>10}")
+    for v, g in d["fig18"].items():
+        fe = [s for s in g["sigma_fe_trailing_N"] if s is not None]
+        lines.append(f"  {v:>8} {fmt(float(np.mean(fe)) if fe else None):>9} {float(np.mean(g['sigma_asm2_N'])):>9.5g} "
+                     f"{fmt(g['mean_ratio_fe_to_asm2']):>8} {fmt(g['correlation_fe_asm2']):>6} "
+                     f"{fmt(g['fe_L_of_min_sigma_m']):>8} {fmt(g['asm2_L_of_min_sigma_at_fe_points_m']):>10}")
+    lines += check_table(d["checks"])
+    lines.append(f"  runs: {tm['runs_elapsed_s']:.0f} s elapsed on {jobs} job(s) (co-simulations "
+                 f"{tm['cosim_wall_sum_s']:.0f} s, monolithic {tm['monolithic_wall_sum_s']:.0f} s of worker time; "
+                 f"load average at start {tm['load_average_at_start'][0]:.2f})")
     return lines
 
 
@@ -38,7 +90,7 @@ def cmd_paper(a) -> int:
     parts = [p.strip() for p in a.parts.split(",")]
     if not all(p in PARTS for p in parts) or len(set(parts)) != len(parts):
         raise ParameterError(f"--parts must be a comma-separated list of {', '.join(PARTS)} "
-                                f"(got '{a.parts}')")
+                             f"(got '{a.parts}')")
     jlo, jhi = JOBS_RANGE
     if not jlo <= a.jobs <= jhi:
         raise ParameterError(f"--jobs must be in [{jlo}, {jhi}] (got {a.jobs})")
@@ -47,45 +99,7 @@ def cmd_paper(a) -> int:
                       jobs=a.jobs, quick=a.quick)
 
     if "static" in parts:
-        s = doc["static"]
-        print(f"paper, static part (seed line, mesh {a.mesh_size:g} m, {s['timings']['total_s']:.1f} s): "
-              f"{', '.join(s['figures'] + s['files'])}, paper.json in {out}/")
-        print("\n".join(check_table(s["checks"])))
+        print("\n".join(static_tables(doc["static"], a.mesh_size, out)))
     if "dynamic" in parts:
-        d = doc["dynamic"]
-        tm = d["timings"]
-        print(f"paper, dynamic part (seed line, mesh {a.mesh_size:g} m, {a.jobs} job(s)"
-              f"{', quick' if a.quick else ''}, {tm['total_s']:.1f} s): {', '.join(d['figures'])}, "
-              f"paper.json in {out}/")
-        f16 = d["fig16"]
-        print(f"  {'v [km/h]':>8} {'F_m [N]':>8} {'sigma FE':>9} {'ASM2 ours':>9} {'ASM2 paper':>10} "
-              f"{'FE/ASM2':>8} {'loss %':>7} {'window':>7} {'wall s':>7}")
-        for i, v in enumerate(f16["speed_kmh"]):
-            r = f16["fe_runs"][i]
-            wc = r.get("window_check") or {}
-            print(f"  {v:>8} {f16['F_mean_N'][i]:>8.1f} {fmt(f16['sigma_fe_N'][i]):>9} "
-                  f"{f16['sigma_asm2_N'][i]:>9.3f} {f16['sigma_asm2_paper_values_N'][i]:>10.3f} "
-                  f"{fmt(f16['ratio_fe_to_asm2'][i]):>8} {fmt(r.get('contact_loss_pct')):>7} "
-                  f"{'<1 %' if wc.get('under_1_pct') else '-':>7} {fmt(r.get('wall_s')):>7}")
-        print(f"  Figs 14-15 (span {fmt(d['settings']['fig15_span_m'][0])}-{fmt(d['settings']['fig15_span_m'][1])} m):")
-        print(f"  {'v [km/h]':>8} {'sigma_n FE':>10} {'sigma ASM2':>10} {'mean/F_m-1':>10} {'corr':>6} "
-              f"{'best shift m':>12} {'corr there':>10}")
-        for v, g in d["fig15"].items():
-            h = d["fig14"][v]
-            print(f"  {v:>8} {h['sigma_fe_from_harmonics_N']:>10.5g} {h['sigma_asm2_N']:>10.5g} "
-                  f"{g['mean_fe_rel_to_F_mean']:>10.2%} {fmt(g['correlation_fe_asm2']):>6} "
-                  f"{g['best_shift_m']:>12g} {fmt(g['correlation_at_best_shift']):>10}")
-        print(f"  Fig 18 (trailing pantograph, L = {fmt(d['settings']['separations_m'][0])}-"
-              f"{fmt(d['settings']['separations_m'][-1])} m, {len(d['settings']['separations_m'])} values):")
-        print(f"  {'v [km/h]':>8} {'mean FE':>9} {'mean ASM2':>9} {'FE/ASM2':>8} {'corr':>6} "
-              f"{'L min FE':>8} {'L min ASM2':>10}")
-        for v, g in d["fig18"].items():
-            fe = [s for s in g["sigma_fe_trailing_N"] if s is not None]
-            print(f"  {v:>8} {fmt(float(np.mean(fe)) if fe else None):>9} {float(np.mean(g['sigma_asm2_N'])):>9.5g} "
-                  f"{fmt(g['mean_ratio_fe_to_asm2']):>8} {fmt(g['correlation_fe_asm2']):>6} "
-                  f"{fmt(g['fe_L_of_min_sigma_m']):>8} {fmt(g['asm2_L_of_min_sigma_at_fe_points_m']):>10}")
-        print("\n".join(check_table(d["checks"])))
-        print(f"  runs: {tm['runs_elapsed_s']:.0f} s elapsed on {a.jobs} job(s) (co-simulations "
-              f"{tm['cosim_wall_sum_s']:.0f} s, monolithic {tm['monolithic_wall_sum_s']:.0f} s of worker time; "
-              f"load average at start {tm['load_average_at_start'][0]:.2f})")
+        print("\n".join(dynamic_tables(doc["dynamic"], a.mesh_size, a.jobs, a.quick, out)))
     return 0
