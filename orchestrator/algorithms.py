@@ -5,7 +5,9 @@ the outputs they read), not the scenario file.
 """
 from __future__ import annotations
 
-__all__ = ["Algorithm", "Jacobi", "GaussSeidel", "Iterative", "ALGORITHMS", "make_algorithm",
+from pantograph_model.base import InputError
+
+__all__ = ["Algorithm", "Jacobi", "GaussSeidel", "Iterative", "Auto", "ALGORITHMS", "make_algorithm",
            "ROUNDING_FLOOR", "INPUT_INTERPOLATION"]
 
 #: The FMU parameter of pcosim's FMUs that selects how an input is reconstructed over a
@@ -24,6 +26,14 @@ class Algorithm:
     """
 
     name = ""
+
+    def check(self, fmus: dict) -> None:
+        """Refuse, before anything is instantiated, FMUs this algorithm cannot drive
+        (``fmus``: instance name -> its model description)."""
+
+    def describe(self) -> str:
+        """How the algorithm couples this system, for the run's summary."""
+        return self.name
 
     def parameter_defaults(self, variables: dict) -> dict:
         """Parameters to set on an instance with these FMU variables, unless the scenario does."""
@@ -104,6 +114,20 @@ class Iterative(Algorithm):
         self.max_residual = 0.0
         self._prev = None  # torn inputs at the start of the previous step
 
+    def check(self, fmus: dict) -> None:
+        """Iterative coupling repeats steps: every FMU must save and restore its state."""
+        fixed = [n for n, md in fmus.items() if not md.coSimulation.canGetAndSetFMUstate]
+        if fixed:
+            raise InputError(
+                f"instance '{fixed[0]}': its FMU cannot save and restore its state (canGetAndSetFMUstate = "
+                f"false), which iterative coupling needs to repeat a step; use algorithm 'auto' (iterates "
+                f"the others around one step of '{fixed[0]}', second order) or 'gauss-seidel' / 'jacobi' "
+                f"(no repeats, first order: a step some ten times finer for the same accuracy)")
+
+    def describe(self) -> str:
+        return (f"iterative: Gauss-Seidel sweeps from saved states until the torn inputs change by less "
+                f"than {self.tol:g} of their change over the step (at most {self.max_it})")
+
     def parameter_defaults(self, variables: dict) -> dict:
         """Third-order input reconstruction for strong coupling, where the FMU offers it."""
         return {INPUT_INTERPOLATION: 2} if INPUT_INTERPOLATION in variables else {}
@@ -136,8 +160,21 @@ class Iterative(Algorithm):
             slots = []
             for slot, (j, k) in enumerate(node.sources):
                 slots.append((torn.index((i, slot)) if (i, slot) in torn else None, j, k))
-            plan.append((node, slots))
+            plan.append((node, slots, i))
         self._plan = plan
+
+    @staticmethod
+    def _sweep(plan, U, nodes, start_in, t: float, h: float) -> None:
+        """Step the nodes of ``plan`` in order: torn inputs from ``U``, the others the newest
+        outputs (the mean of start and end for an instance that holds its inputs)."""
+        for node, slots, index in plan:
+            if slots:
+                u = [U[ti] if ti is not None else nodes[j].out[k] for ti, j, k in slots]
+                if node.hold_midpoint:
+                    u = [0.5 * (a + b) for a, b in zip(u, start_in[index])]
+                node.set_in(u)
+            node.inst.do_step(t, h)
+            node.out = node.get_coupled()  # the recorded-only outputs once converged
 
     def step(self, exe) -> int:
         t, h = exe.time, exe.step_size
@@ -157,14 +194,7 @@ class Iterative(Algorithm):
                 if it > 1:
                     for node, st in zip(nodes, states):
                         node.inst.set_state(st)
-                for node, slots in plan:
-                    if slots:
-                        u = [U[ti] if ti is not None else nodes[j].out[k] for ti, j, k in slots]
-                        if node.hold_midpoint:
-                            u = [0.5 * (a + b) for a, b in zip(u, start_in[nodes.index(node)])]
-                        node.set_in(u)
-                    node.inst.do_step(t, h)
-                    node.out = node.get_coupled()  # the recorded-only outputs once converged
+                self._sweep(plan, U, nodes, start_in, t, h)
                 if not torn:
                     break
                 new = [nodes[j].out[k] for j, k in self._torn_src]
@@ -199,8 +229,73 @@ class Iterative(Algorithm):
         return it
 
 
+class Auto(Iterative):
+    """Iterative coupling where every FMU can save and restore its state; otherwise the FMUs
+    that can (R) are iterated around a single step of those that cannot (N).
+
+    With N present, each step is: a predicting sweep of R (the inputs N gives them linearly
+    extrapolated), one step of N with R's predicted outputs (their mean over the step where N
+    holds its inputs), then R restored and stepped again with N's actual outputs. R ends the
+    step consistent with what N did; N's inputs carry the extrapolation's error, second order
+    in the step.
+    """
+
+    name = "auto"
+
+    def __init__(self, tolerance: float, max_iterations: int, relaxation: float, order: list[int]):
+        super().__init__(tolerance, max_iterations, relaxation, order)
+        self._fixed: list[str] = []
+        self._names: list[str] = []
+
+    def check(self, fmus: dict) -> None:
+        self._names = list(fmus)
+        self._fixed = [n for n, md in fmus.items() if not md.coSimulation.canGetAndSetFMUstate]
+
+    def describe(self) -> str:
+        if not self._fixed:
+            return "auto: " + super().describe()
+        rolled = [n for n in self._names if n not in self._fixed]
+        return (f"auto: {', '.join(self._fixed)} cannot save and restore its state (canGetAndSetFMUstate = "
+                f"false): stepped once per step between a predicting and a correcting sweep of "
+                f"{', '.join(rolled) or 'no other instance'}")
+
+    def prepare(self, exe) -> None:
+        fixed = {i for i, n in enumerate(exe.names) if n in self._fixed}
+        self.order = [i for i in self.order if i not in fixed] + [i for i in self.order if i in fixed]
+        super().prepare(exe)
+        self._rolled = [p for p in self._plan if p[2] not in fixed]
+        self._once = [p for p in self._plan if p[2] in fixed]
+
+    def step(self, exe) -> int:
+        if not self._fixed:
+            return super().step(exe)
+        t, h = exe.time, exe.step_size
+        nodes = exe.nodes
+        rolled = [nodes[p[2]] for p in self._rolled]
+        states = [n.inst.get_state() for n in rolled]
+        start_in = [n.gather(nodes) for n in nodes]
+        u0 = [start_in[i][s] for i, s in self._torn_slots]
+        prev = self._prev
+        U = [2.0 * a - b for a, b in zip(u0, prev)] if prev is not None else list(u0)
+        try:
+            self._sweep(self._rolled, U, nodes, start_in, t, h)  # predict
+            self._sweep(self._once, U, nodes, start_in, t, h)
+            for node, st in zip(rolled, states):
+                node.inst.set_state(st)
+            actual = [nodes[j].out[k] for j, k in self._torn_src]
+            self._sweep(self._rolled, actual, nodes, start_in, t, h)  # correct
+        finally:
+            for node, st in zip(rolled, states):
+                node.inst.free_state(st)
+        for node in nodes:
+            if node.n_coupled < len(node.out_names):
+                node.out = node.get_out()
+        self._prev = u0
+        return 2
+
+
 #: The algorithms by name (the scenario's ``[run] algorithm``), in the order documented.
-ALGORITHMS = tuple(c.name for c in (Jacobi, GaussSeidel, Iterative))
+ALGORITHMS = tuple(c.name for c in (Jacobi, GaussSeidel, Iterative, Auto))
 
 
 def make_algorithm(run, names: list[str]) -> Algorithm:
@@ -210,4 +305,6 @@ def make_algorithm(run, names: list[str]) -> Algorithm:
         return Jacobi()
     if run.algorithm == GaussSeidel.name:
         return GaussSeidel(order)
+    if run.algorithm == Auto.name:
+        return Auto(run.tolerance, run.max_iterations, run.relaxation, order)
     return Iterative(run.tolerance, run.max_iterations, run.relaxation, order)

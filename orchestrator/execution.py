@@ -34,7 +34,8 @@ def to_ticks(seconds: float, what: str) -> int:
 class _Node:
     """One instance in the execution: its FMU, its coupled inputs and the outputs others read."""
 
-    def __init__(self, inst: FmuInstance, in_names, out_names, n_coupled: int | None = None):
+    def __init__(self, inst: FmuInstance, in_names, out_names, n_coupled: int | None = None,
+                 affine=None):
         self.inst = inst
         self.in_names, self.out_names = list(in_names), list(out_names)
         self.get_out, _ = inst.real_accessor(self.out_names) if self.out_names else (lambda: [], None)
@@ -47,6 +48,9 @@ class _Node:
         else:
             self.get_coupled = self.get_out
         _, self.set_in = inst.real_accessor(self.in_names) if self.in_names else (None, lambda v: None)
+        if affine and any(fo != (1.0, 0.0) for fo in affine):  # units converted, transformations
+            raw, fs, offs = self.set_in, [f for f, _ in affine], [o for _, o in affine]
+            self.set_in = lambda v: raw([f * x + o for x, f, o in zip(v, fs, offs)])
         self.sources: list[tuple[int, int]] = []  # for each input: (node index, output index)
         self.out = [0.0] * len(self.out_names)
         self.parameters: dict = {}  # the parameters set on the instance
@@ -59,7 +63,9 @@ class _Node:
 class Execution:
     """Instances of a validated scenario, connected, in initialisation then stepping."""
 
-    def __init__(self, scenario: Scenario, paths: dict, observed: list[str] = ()) -> None:
+    def __init__(self, scenario: Scenario, paths: dict, observed: list[str] = (), couplings=()) -> None:
+        """``couplings``: the scenario's validated couplings (``Scenario.couplings``), whose
+        factor and offset the inputs get; none: every connection carries its value as it is."""
         self.scenario = scenario
         self.instances: dict[str, FmuInstance] = {}
         try:
@@ -70,13 +76,17 @@ class Execution:
             raise
         targets: dict[str, list] = {n: [] for n in self.instances}
         needed: dict[str, list] = {n: [] for n in self.instances}
+        affine = {k.target: (k.factor, k.offset) for k in couplings}
         for c in scenario.connections:
             (si, sv), (ti, tv) = c.split()
-            targets[ti].append((tv, si, sv))
+            targets[ti].append((tv, si, sv, affine.get(c.target, (1.0, 0.0))))
             if sv not in needed[si]:
                 needed[si].append(sv)
         n_coupled = {n: len(v) for n, v in needed.items()}
+        targets_of = {c.target for c in scenario.connections}
         for ref in observed:  # read with the coupled outputs, in the same call
+            if ref in targets_of:  # an input: recorded from what its connection carries
+                continue
             inst, var = ref.split(".", 1)
             if inst not in self.instances:
                 self.close()
@@ -85,11 +95,14 @@ class Execution:
             if var not in needed[inst]:
                 needed[inst].append(var)
         self.names = [i.name for i in scenario.instances]
-        self.nodes = [_Node(self.instances[n], [t[0] for t in targets[n]], needed[n], n_coupled[n])
-                      for n in self.names]
+        self.nodes = [_Node(self.instances[n], [t[0] for t in targets[n]], needed[n], n_coupled[n],
+                            [t[3] for t in targets[n]]) for n in self.names]
         index = {n: i for i, n in enumerate(self.names)}
         for node, n in zip(self.nodes, self.names):
-            node.sources = [(index[si], self.nodes[index[si]].out_names.index(sv)) for _, si, sv in targets[n]]
+            node.sources = [(index[si], self.nodes[index[si]].out_names.index(sv)) for _, si, sv, _ in targets[n]]
+        #: every connected input 'instance.variable' -> (source node, its output index, factor, offset)
+        self.inputs = {f"{n}.{tv}": (*src, *fo) for node, n in zip(self.nodes, self.names)
+                       for (tv, _, _, fo), src in zip(targets[n], node.sources)}
         self.tick = 0
         self.step_ticks = to_ticks(scenario.run.step, "[run] step")
 

@@ -19,7 +19,8 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
 
 from pantograph_model.base import InputError
 
-__all__ = ["FmuError", "FmuRefusedError", "Variable", "FmuInstance", "model_info"]
+__all__ = ["FmuError", "FmuRefusedError", "Variable", "UnitDefinition", "FmuInstance", "model_info",
+           "unit_definitions"]
 
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
@@ -68,12 +69,36 @@ class FmuRefusedError(FmuError, InputError):
 class Variable:
     name: str
     vr: int
-    type: str  # Real, Integer, Boolean, String
+    type: str  # Real, Integer, Boolean, String, Enumeration
     causality: str
     variability: str
     unit: str
     start: object
     description: str
+    items: tuple = ()  # an Enumeration's (name, value) pairs
+
+
+@dataclass(frozen=True)
+class UnitDefinition:
+    """A unit of an FMU's UnitDefinitions: SI value = factor * value + offset, in the base
+    units kg, m, s, A, K, mol, cd, rad with these exponents."""
+
+    name: str
+    exponents: tuple[int, ...]
+    factor: float = 1.0
+    offset: float = 0.0
+
+
+def _unit_definitions(md) -> dict[str, UnitDefinition]:
+    out = {}
+    for u in md.unitDefinitions or []:
+        b = u.baseUnit
+        if b is None:
+            continue
+        exps = tuple(int(getattr(b, k) or 0) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"))
+        out[u.name] = UnitDefinition(u.name, exps, float(b.factor if b.factor is not None else 1.0),
+                                     float(b.offset if b.offset is not None else 0.0))
+    return out
 
 
 @lru_cache(maxsize=32)
@@ -86,14 +111,25 @@ def _extracted(path: str, mtime: float) -> tuple:
         raise InputError(f"'{path}' is not a co-simulation FMU")
     variables = {}
     for v in md.modelVariables:
-        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else "") or ""
+        dt = v.declaredType
+        unit = v.unit or (dt.unit if dt is not None else "") or ""
+        items = tuple((it.name, int(it.value)) for it in (dt.items if dt is not None and dt.items else []))
         variables[v.name] = Variable(v.name, v.valueReference, v.type, v.causality,
-                                     v.variability, unit, v.start, v.description or "")
-    return md, extract(path), variables
+                                     v.variability, unit, v.start, v.description or "", items)
+    return md, extract(path), variables, _unit_definitions(md)
 
 
 def model_info(path: str | Path):
     """(model description, unzip folder, {name: Variable}) of an FMU file (cached)."""
+    return _info(path)[:3]
+
+
+def unit_definitions(path: str | Path) -> dict[str, UnitDefinition]:
+    """The units an FMU defines in its UnitDefinitions, by name (cached)."""
+    return _info(path)[3]
+
+
+def _info(path: str | Path):
     p = Path(path)
     if not p.is_file():
         raise InputError(f"FMU file '{p}' does not exist")
@@ -160,10 +196,14 @@ class FmuInstance:
                     f"'{name}' is {v.causality}, not a parameter; parameters are "
                     f"{sorted(self.parameter_names())}"])
             what, refused = f"set {name}", FmuRefusedError
+            if v.type == "Enumeration":
+                value = self._enumeration_value(v, value)
             try:
+                if isinstance(value, bool) and v.type in ("Real", "Integer"):
+                    raise ValueError
                 if v.type == "Real":
                     self._call(what, self.fmu.setReal, [v.vr], [float(value)], error=refused)
-                elif v.type == "Integer":
+                elif v.type in ("Integer", "Enumeration"):
                     if float(value) != int(value):
                         raise ValueError
                     self._call(what, self.fmu.setInteger, [v.vr], [int(value)], error=refused)
@@ -178,6 +218,17 @@ class FmuInstance:
                     raise
                 raise FmuRefusedError(self.name, what, [f"parameter '{name}' must be a {v.type} "
                                                         f"(got {value!r})"]) from None
+
+    def _enumeration_value(self, v: Variable, value):
+        """An Enumeration parameter's value: one of its items, by name or by value."""
+        names = dict(v.items)
+        if isinstance(value, str) and value in names:
+            return names[value]
+        if not isinstance(value, bool) and isinstance(value, int) and (not names or value in names.values()):
+            return value
+        raise FmuRefusedError(self.name, f"set {v.name}", [
+            f"parameter '{v.name}' must be one of its items {[n for n, _ in v.items]} (by name or "
+            f"value {sorted(names.values())}) (got {value!r})"])
 
     def parameter_names(self) -> list[str]:
         return [n for n, v in self.variables.items() if v.causality == "parameter"]

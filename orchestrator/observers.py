@@ -15,8 +15,10 @@ __all__ = ["Recorder", "ProgressBar"]
 class Recorder:
     """Records chosen variables (as 'instance.variable') every ``every`` steps, in memory.
 
-    The variables must have been given to the :class:`Execution` as ``observed``: they are
-    read with the coupled outputs after every step, so recording costs no FMI call."""
+    The variables must have been given to the :class:`Execution` as ``observed``: outputs are
+    read with the coupled outputs after every step, so recording costs no FMI call; an input
+    fed by a connection is recorded as the value the connection carries to it (its source
+    output, units converted and transformed)."""
 
     def __init__(self, exe, variables: list[str], n_steps: int, every: int = 1):
         self.variables = list(dict.fromkeys(variables))
@@ -24,9 +26,13 @@ class Recorder:
         index = {n: i for i, n in enumerate(exe.names)}
         self._refs = []
         for ref in self.variables:
+            if ref in exe.inputs:
+                j, k, f, o = exe.inputs[ref]
+                self._refs.append((exe.nodes[j], k, f, o))
+                continue
             inst, var = ref.split(".", 1)
             node = exe.nodes[index[inst]]
-            self._refs.append((node, node.out_names.index(var)))
+            self._refs.append((node, node.out_names.index(var), None, None))
         n_rec = n_steps // every + 1
         self.t = np.full(n_rec, np.nan)
         self.data = np.full((n_rec, len(self.variables)), np.nan)
@@ -35,7 +41,7 @@ class Recorder:
     def observe(self, exe, step_index: int) -> None:
         if step_index % self.every:
             return
-        self.data[self.n] = [node.out[k] for node, k in self._refs]
+        self.data[self.n] = [node.out[k] if f is None else f * node.out[k] + o for node, k, f, o in self._refs]
         self.t[self.n] = exe.time
         self.n += 1
 

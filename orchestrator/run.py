@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .algorithms import make_algorithm
+from .algorithms import Iterative, make_algorithm
 from .build import resolve_fmus
 from .execution import Execution, RunOutcome, simulate, to_ticks
+from .fmi import model_info
 from .observers import ProgressBar, Recorder
 from .plots import contact_force_figure
 from .scenario import Scenario, ScenarioError, load_scenario
@@ -48,6 +49,9 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         sc = sc.with_run(algorithm=algorithm)
     t_setup = time.perf_counter()
     paths = sc.validate(resolve_fmus(sc, Path(build_dir) if build_dir else None))
+    couplings = sc.couplings(paths)
+    algo = make_algorithm(sc.run, [i.name for i in sc.instances])
+    algo.check({i.name: model_info(paths[i.name])[0] for i in sc.instances})
     step_ticks = to_ticks(sc.run.step, "[run] step")
     stop_ticks = to_ticks(sc.run.stop_time, "[run] stop_time")
     if stop_ticks % step_ticks:
@@ -59,9 +63,8 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         recorded += [r for r in (role.force, role.position, role.height, role.uplift) if r]
     recorded += [c.source for c in sc.connections]
     recorded += list(sc.record)
-    exe = Execution(sc, paths, observed=recorded)
+    exe = Execution(sc, paths, observed=recorded, couplings=couplings)
     try:
-        algo = make_algorithm(sc.run, exe.names)
         exe.initialize(algo)
         rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
         setup_time = time.perf_counter() - t_setup
@@ -87,13 +90,17 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         "title": sc.title,
         "status": outcome.status,
         "message": outcome.message,
-        "settings": {"algorithm": algo.name, "step_s": sc.run.step, "stop_time_s": sc.run.stop_time,
-                     "tolerance": sc.run.tolerance if algo.name == "iterative" else None,
-                     "max_iterations": sc.run.max_iterations if algo.name == "iterative" else None,
-                     "relaxation": sc.run.relaxation if algo.name == "iterative" else None,
+        "settings": {"algorithm": algo.name, "coupling": algo.describe(), "step_s": sc.run.step,
+                     "stop_time_s": sc.run.stop_time,
+                     "tolerance": sc.run.tolerance if isinstance(algo, Iterative) else None,
+                     "max_iterations": sc.run.max_iterations if isinstance(algo, Iterative) else None,
+                     "relaxation": sc.run.relaxation if isinstance(algo, Iterative) else None,
                      "evaluation_window_s": [ev.start, ev.end if ev.end is not None else sc.run.stop_time],
                      "lowpass_hz": ev.lowpass_hz},
         "instances": {i.name: {"fmu": str(paths[i.name]), "parameters": i.parameters} for i in sc.instances},
+        "units": [k.note for k in couplings if k.note],
+        "transformations": {k.target: {"source": k.source, "factor": k.factor, "offset": k.offset}
+                            for k in couplings if (k.factor, k.offset) != (1.0, 0.0)},
         "pantographs": stats,
         "steps": outcome.steps,
         "simulated_time_s": float(t[-1]) if t.size else 0.0,

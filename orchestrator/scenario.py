@@ -13,10 +13,10 @@ from pathlib import Path
 from pantograph_model.base import InputError, read_toml
 
 from .algorithms import ALGORITHMS
-from .fmi import model_info
+from .fmi import model_info, unit_definitions
 
-__all__ = ["ScenarioError", "Instance", "Connection", "PantographRole", "RunSettings",
-           "Evaluation", "Scenario", "load_scenario", "parse_scenario"]
+__all__ = ["ScenarioError", "Instance", "Connection", "Coupling", "unit_conversion", "PantographRole",
+           "RunSettings", "Evaluation", "Scenario", "load_scenario", "parse_scenario"]
 
 
 class ScenarioError(InputError):
@@ -32,11 +32,53 @@ class Instance:
 
 @dataclass(frozen=True)
 class Connection:
+    """An output feeding an input, with an optional linear transformation (as SSP's
+    ``LinearTransformation``): the input gets ``factor * value + offset``, the value being the
+    output converted to the input's unit."""
+
     source: str  # "instance.variable" (an output)
     target: str  # "instance.variable" (an input)
+    factor: float = 1.0
+    offset: float = 0.0
 
     def split(self):
         return _split(self.source), _split(self.target)
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """How a validated connection carries its value: ``input = factor * output + offset``
+    (the unit conversion and the connection's transformation together), and what had to be
+    assumed about the units (``note``, empty when nothing was)."""
+
+    source: str
+    target: str
+    factor: float = 1.0
+    offset: float = 0.0
+    note: str = ""
+
+
+def unit_conversion(src_unit: str, dst_unit: str, src_units: dict, dst_units: dict, where: str):
+    """(factor, offset, note) taking a value in ``src_unit`` to ``dst_unit``, with the units
+    the two FMUs define (name -> ``fmi.UnitDefinition``). A missing unit is taken to be the
+    other side's (noted); declared units that differ are converted when both FMUs define
+    them with the same base units, else refused."""
+    if src_unit == dst_unit:
+        return 1.0, 0.0, ""
+    if not src_unit or not dst_unit:
+        side, unit = ("output", dst_unit) if not src_unit else ("input", src_unit)
+        return 1.0, 0.0, f"{where}: the {side} has no unit; taken to be in '{unit}'"
+    a, b = src_units.get(src_unit), dst_units.get(dst_unit)
+    if a is None or b is None:
+        missing = src_unit if a is None else dst_unit
+        raise ScenarioError(f"{where}: units differ ('{src_unit}' -> '{dst_unit}') and '{missing}' is not in "
+                            "its FMU's UnitDefinitions, so it cannot be converted; add a factor to the "
+                            "connection")
+    if a.exponents != b.exponents:
+        raise ScenarioError(f"{where}: units differ ('{src_unit}' -> '{dst_unit}'): they measure different "
+                            "quantities")
+    return a.factor / b.factor, (a.offset - b.offset) / b.factor, (
+        f"{where}: converted from '{src_unit}' to '{dst_unit}'")
 
 
 @dataclass(frozen=True)
@@ -135,10 +177,6 @@ class Scenario:
                 if v.type != "Real":
                     raise ScenarioError(f"connection {c.source} -> {c.target}: '{inst}.{var}' is "
                                         f"{v.type}; only Real variables can be connected")
-            us, ut = infos[si][sv].unit, infos[ti][tv].unit
-            if us != ut:
-                raise ScenarioError(f"connection {c.source} -> {c.target}: units differ "
-                                    f"('{us or 'none'}' -> '{ut or 'none'}')")
             if c.target in seen_targets:
                 raise ScenarioError(f"input {c.target} is connected twice (from {seen_targets[c.target]} "
                                     f"and {c.source})")
@@ -160,7 +198,22 @@ class Scenario:
                 raise ScenarioError(f"record: '{ref}' is not an output of the scenario's instances"
                                     + (f"; the outputs of '{inst}' are {outs}" if inst in infos else
                                        f"; instances are {sorted(infos)}"))
+        self.couplings(paths)
         return paths
+
+    def couplings(self, paths: dict[str, Path]) -> list[Coupling]:
+        """What every connection carries (units converted, transformation applied), in the
+        order of ``connections``; refuses units that cannot be converted."""
+        out = []
+        for c in self.connections:
+            (si, sv), (ti, tv) = c.split()
+            us, ut = model_info(paths[si])[2][sv].unit, model_info(paths[ti])[2][tv].unit
+            f, o, note = unit_conversion(us, ut, unit_definitions(paths[si]), unit_definitions(paths[ti]),
+                                         f"connection {c.source} -> {c.target}")
+            if (c.factor, c.offset) != (1.0, 0.0) and note:
+                note += f", then transformed to {c.factor:g} x + {c.offset:g}"
+            out.append(Coupling(c.source, c.target, c.factor * f, c.factor * o + c.offset, note))
+        return out
 
 
 def _split(ref: str) -> tuple[str, str]:
@@ -201,6 +254,29 @@ def _check_run(r: RunSettings) -> RunSettings:
     return replace(r, stop_time=float(r.stop_time), step=float(r.step), order=tuple(r.order))
 
 
+def _connection(c, where: str) -> Connection:
+    """``["source.output", "target.input"]``, or a table ``{source, target, factor, offset}``."""
+    if isinstance(c, dict):
+        _unknown(f"{where}: connection {c.get('source', '?')} -> {c.get('target', '?')}", c,
+                 {"source", "target", "factor", "offset"})
+        if "source" not in c or "target" not in c:
+            raise ScenarioError(f"{where}: a connection table needs 'source' and 'target' (got {c!r})")
+        vals = {}
+        for key, default in (("factor", 1.0), ("offset", 0.0)):
+            v = c.get(key, default)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or abs(v) == float("inf"):
+                raise ScenarioError(f"{where}: connection {c['source']} -> {c['target']}: '{key}' must be a "
+                                    f"finite number (got {v!r})")
+            vals[key] = float(v)
+        if vals["factor"] == 0.0:
+            raise ScenarioError(f"{where}: connection {c['source']} -> {c['target']}: 'factor' must not be 0")
+        return Connection(str(c["source"]), str(c["target"]), vals["factor"], vals["offset"])
+    if not (isinstance(c, (list, tuple)) and len(c) == 2):
+        raise ScenarioError(f"{where}: each connection is ['source.output', 'target.input'] or a table "
+                            f"{{source, target, factor, offset}} (got {c!r})")
+    return Connection(str(c[0]), str(c[1]))
+
+
 def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenario") -> Scenario:
     """Build a :class:`Scenario` from parsed TOML, refusing unknown keys."""
     _unknown(where, data, _TOP_KEYS)
@@ -222,11 +298,7 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
     names = [i.name for i in insts]
     if len(set(names)) != len(names):
         raise ScenarioError(f"{where}: instance names must be unique (got {names})")
-    conns = []
-    for c in data.get("connections", []):
-        if not (isinstance(c, (list, tuple)) and len(c) == 2):
-            raise ScenarioError(f"{where}: each connection is ['source.output', 'target.input'] (got {c!r})")
-        conns.append(Connection(str(c[0]), str(c[1])))
+    conns = [_connection(c, where) for c in data.get("connections", [])]
     roles = []
     for i, raw in enumerate(data.get("pantographs", [])):
         _unknown(f"{where} [[pantographs]] #{i + 1}", raw, {"name", "force", "position", "height", "uplift"})
