@@ -166,12 +166,18 @@ class Iterative(Algorithm):
     @staticmethod
     def _sweep(plan, U, nodes, start_in, t: float, h: float) -> None:
         """Step the nodes of ``plan`` in order: torn inputs from ``U``, the others the newest
-        outputs (the mean of start and end for an instance that holds its inputs)."""
+        outputs. An instance that holds its inputs steps with the mean of their start and end
+        values, then gets the end values, so that outputs that follow its inputs at once
+        (direct feedthrough) are those of the end of the step."""
         for node, slots, index in plan:
             if slots:
                 u = [U[ti] if ti is not None else nodes[j].out[k] for ti, j, k in slots]
                 if node.hold_midpoint:
-                    u = [0.5 * (a + b) for a, b in zip(u, start_in[index])]
+                    node.set_in([0.5 * (a + b) for a, b in zip(u, start_in[index])])
+                    node.inst.do_step(t, h)
+                    node.set_in(u)
+                    node.out = node.get_coupled()
+                    continue
                 node.set_in(u)
             node.inst.do_step(t, h)
             node.out = node.get_coupled()  # the recorded-only outputs once converged

@@ -18,7 +18,7 @@ import numpy as np
 from .fmi import FmuError, FmuInstance, FmuRefusedError
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["TICKS_PER_SECOND", "to_ticks", "Execution", "RunOutcome", "simulate"]
+__all__ = ["TICKS_PER_SECOND", "to_ticks", "Execution", "RunOutcome", "Interrupts", "simulate"]
 
 TICKS_PER_SECOND = 1_000_000_000
 
@@ -163,25 +163,44 @@ class RunOutcome:
     iterations: list = field(default_factory=list)
 
 
-def simulate(exe: Execution, algorithm, observers, n_steps: int) -> RunOutcome:
-    """Run ``n_steps`` communication steps, showing the execution to every observer after
-    initialisation and after each step; stops cleanly on Ctrl-C or an FMU failure, keeping
-    what was observed. The observers are closed at the end.
+class Interrupts:
+    """Ctrl-C (SIGINT) as a flag while FMUs run: a KeyboardInterrupt raised inside an FMU's
+    own Python code (pythonfmu runs in this interpreter) would break the FMU, so the handler
+    only records the request and the master acts on it between FMU calls. A context manager;
+    outside the main thread (where signals cannot be handled) it does nothing."""
 
-    Ctrl-C only sets a flag that is checked between steps: a KeyboardInterrupt raised inside
-    an FMU's own Python code (pythonfmu runs in this interpreter) would break the FMU."""
+    def __init__(self):
+        self.requested = False
+        self._previous = None
+
+    def __enter__(self) -> "Interrupts":
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def _handle(self, *_) -> None:
+        self.requested = True
+
+    def __exit__(self, *exc) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+
+
+def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Interrupts | None = None) -> RunOutcome:
+    """Run ``n_steps`` communication steps, showing the execution to every observer after
+    initialisation and after each step; stops cleanly on Ctrl-C (``interrupts``, else its
+    own) or an FMU failure, keeping what was observed. The observers are closed at the end."""
+    if interrupts is None:
+        with Interrupts() as own:
+            return simulate(exe, algorithm, observers, n_steps, own)
     out = RunOutcome()
     for obs in observers:
         obs.observe(exe, 0)
     t0 = _time.perf_counter()
     iters = np.zeros(n_steps, dtype=np.int32)
-    stop = []
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGINT, lambda *_: stop.append(True))
     try:
         for k in range(1, n_steps + 1):
-            if stop:
+            if interrupts.requested:
                 raise KeyboardInterrupt
             iters[k - 1] = algorithm.step(exe)
             exe.tick += exe.step_ticks
@@ -194,8 +213,6 @@ def simulate(exe: Execution, algorithm, observers, n_steps: int) -> RunOutcome:
         out.status, out.message = "failed", str(exc)
         out.failed_instance, out.failed_time = exc.instance, exc.time
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
         for obs in observers:
             obs.close(exe, out.steps)
     out.wall_time = _time.perf_counter() - t0

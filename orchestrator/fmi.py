@@ -29,6 +29,9 @@ _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 # messages by instance name.
 _MESSAGES: dict[str, list[str]] = {}
 
+#: the unzip folders of FMUs that can be instantiated only once per process and have been
+_INSTANTIATED_ONCE: set[str] = set()
+
 
 def _dispatch(env, instance_name, status, category, message):
     name = instance_name.decode("utf-8", "replace") if isinstance(instance_name, bytes) else str(instance_name)
@@ -144,14 +147,25 @@ class FmuInstance:
         self.md, unzip, self.variables = model_info(path)
         self.messages: list[str] = []
         _MESSAGES[name] = self.messages  # this instance now receives the messages of its name
-        self.can_get_set_state = bool(self.md.coSimulation.canGetAndSetFMUstate)
+        cs = self.md.coSimulation
+        self.can_get_set_state = bool(cs.canGetAndSetFMUstate)
+        library = str(Path(unzip).resolve())
+        if cs.canBeInstantiatedOnlyOncePerProcess and library in _INSTANTIATED_ONCE:
+            raise FmuRefusedError(name, "instantiate", [
+                f"the FMU '{self.path.name}' can be instantiated only once per process "
+                "(canBeInstantiatedOnlyOncePerProcess = true) and has been already: run it in a "
+                "process of its own, or give each instance its own copy of the file"])
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+                             modelIdentifier=cs.modelIdentifier, instanceName=name)
         try:
             self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
         except Exception:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
-            raise FmuRefusedError(name, "instantiate", self.errors() or [f"the FMU '{self.path.name}' "
-                                                                        "could not be instantiated"]) from None
+            why = self.errors() or [f"the FMU '{self.path.name}' could not be instantiated"]
+            if cs.needsExecutionTool:
+                why[-1] += " (it needs an execution tool, needsExecutionTool = true: is that tool installed?)"
+            raise FmuRefusedError(name, "instantiate", why) from None
+        if cs.canBeInstantiatedOnlyOncePerProcess:
+            _INSTANTIATED_ONCE.add(library)
         self._do_step = self._raw("fmi2DoStep")
         if self.can_get_set_state:
             self._get_state = self._raw("fmi2GetFMUstate")
@@ -216,7 +230,8 @@ class FmuInstance:
             except (TypeError, ValueError) as exc:
                 if isinstance(exc, FmuError):
                     raise
-                raise FmuRefusedError(self.name, what, [f"parameter '{name}' must be a {v.type} "
+                article = "an" if v.type[0] in "AEIOU" else "a"
+                raise FmuRefusedError(self.name, what, [f"parameter '{name}' must be {article} {v.type} "
                                                         f"(got {value!r})"]) from None
 
     def _enumeration_value(self, v: Variable, value):

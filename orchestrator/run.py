@@ -15,7 +15,7 @@ import numpy as np
 
 from .algorithms import Iterative, make_algorithm
 from .build import resolve_fmus
-from .execution import Execution, RunOutcome, simulate, to_ticks
+from .execution import Execution, Interrupts, RunOutcome, simulate, to_ticks
 from .fmi import model_info
 from .observers import ProgressBar, Recorder
 from .plots import contact_force_figure
@@ -63,16 +63,19 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         recorded += [r for r in (role.force, role.position, role.height, role.uplift) if r]
     recorded += [c.source for c in sc.connections]
     recorded += list(sc.record)
-    exe = Execution(sc, paths, observed=recorded, couplings=couplings)
-    try:
-        exe.initialize(algo)
-        rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
-        setup_time = time.perf_counter() - t_setup
-        show = sys.stderr.isatty() if progress is None else progress
-        observers = [rec] + ([ProgressBar(n_steps)] if show and n_steps > 2000 else [])
-        outcome = simulate(exe, algo, observers, n_steps)
-    finally:
-        exe.close()
+    with Interrupts() as interrupts:  # Ctrl-C from here on ends the run between FMU calls
+        exe = Execution(sc, paths, observed=recorded, couplings=couplings)
+        try:
+            exe.initialize(algo)
+            if interrupts.requested:
+                raise KeyboardInterrupt("during the set-up of the FMUs, before the first step: nothing was run")
+            rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
+            setup_time = time.perf_counter() - t_setup
+            show = sys.stderr.isatty() if progress is None else progress
+            observers = [rec] + ([ProgressBar(n_steps)] if show and n_steps > 2000 else [])
+            outcome = simulate(exe, algo, observers, n_steps, interrupts)
+        finally:
+            exe.close()
     t = rec.times
     data = {ref: rec.column(ref) for ref in rec.variables}
     ev = sc.evaluation
@@ -99,6 +102,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
                      "lowpass_hz": ev.lowpass_hz},
         "instances": {i.name: {"fmu": str(paths[i.name]), "parameters": i.parameters} for i in sc.instances},
         "units": [k.note for k in couplings if k.note],
+        "fmu_notes": _fmu_notes(sc, paths),
         "transformations": {k.target: {"source": k.source, "factor": k.factor, "offset": k.offset}
                             for k in couplings if (k.factor, k.offset) != (1.0, 0.0)},
         "pantographs": stats,
@@ -129,3 +133,18 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
             summary["files"].append("contact_force.png")
         (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
     return RunResult(sc, outcome, t, data, stats, summary, out)
+
+
+def _fmu_notes(sc: Scenario, paths: dict) -> list[str]:
+    """What the FMUs' model descriptions say that a reader of the results should know."""
+    notes = []
+    for inst in sc.instances:
+        cs = model_info(paths[inst.name])[0].coSimulation
+        if cs.needsExecutionTool:
+            notes.append(f"instance '{inst.name}': its FMU declares it needs an execution tool "
+                         "(needsExecutionTool = true); it was instantiated with what this machine has")
+        if not cs.canGetAndSetFMUstate:
+            notes.append(f"instance '{inst.name}': its FMU cannot save and restore its state "
+                         "(canGetAndSetFMUstate = false)")
+    return notes
+

@@ -151,6 +151,15 @@ class Scenario:
         if missing:
             raise ScenarioError(f"no FMU file given for instance(s) {missing}")
         infos = {i.name: model_info(paths[i.name])[2] for i in self.instances}
+        users: dict[Path, list[str]] = {}
+        for i in self.instances:
+            if model_info(paths[i.name])[0].coSimulation.canBeInstantiatedOnlyOncePerProcess:
+                users.setdefault(Path(paths[i.name]).resolve(), []).append(i.name)
+        for p, names in users.items():
+            if len(names) > 1:
+                raise ScenarioError(f"instances {names} all use '{p.name}', whose FMU can be instantiated only "
+                                    "once per process (canBeInstantiatedOnlyOncePerProcess = true): give each "
+                                    "instance its own copy of the file")
         for inst in self.instances:
             vars_ = infos[inst.name]
             params = sorted(n for n, v in vars_.items() if v.causality == "parameter")

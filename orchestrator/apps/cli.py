@@ -167,8 +167,8 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `pcosim ... | head`
         sys.stderr.close()
         return 0
-    except KeyboardInterrupt:
-        print("pcosim: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        print(f"pcosim: interrupted {exc}".rstrip(), file=sys.stderr)
         return 130
     except Exception:  # not the input's fault: a bug, shown as one
         traceback.print_exc()

@@ -167,6 +167,20 @@ def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir):
     assert np.load(out / "results.npz")["time"].size == s["steps"] + 1
 
 
+def test_ctrl_c_during_the_set_up_exits_130_with_a_clear_message(tmp_path, fmu_dir):
+    """A SIGINT while an FMU leaves initialisation (sent by a test FMU to its own process):
+    the set-up completes without breaking the FMU, then the run ends, exit 130, one line."""
+    fmu, _ = build_fmu(FmuSpec("InterruptingSetupPantograph", str(TEST_FMUS / "pcosim_test_interrupting_setup.py"),
+                               ("pantograph_model",)), tmp_path)
+    p = tmp_path / "interrupted.toml"
+    p.write_text(SINGLE.read_text().replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"'))
+    proc = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(p), "--out", str(tmp_path / "o"),
+                           "--build-dir", str(fmu_dir), "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr == ("pcosim: interrupted during the set-up of the FMUs, before the first step: "
+                           "nothing was run\n")
+
+
 def test_parse_scenario_requires_instances():
     with pytest.raises(ScenarioError, match="declares no"):
         parse_scenario({"run": {}})
