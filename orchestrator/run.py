@@ -19,7 +19,8 @@ from .execution import Execution, Interrupts, RunOutcome, simulate, to_ticks
 from .fmi import model_info
 from .observers import ProgressBar, Recorder
 from .plots import contact_force_figure
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import Scenario, ScenarioError
+from .ssp import load_system
 from .stats import en50317_statistics, window_max, window_sensitivity
 
 __all__ = ["RunResult", "run_scenario"]
@@ -39,12 +40,12 @@ class RunResult:
 def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = None,
                  build_dir: str | Path | None = None, progress: bool | None = None,
                  algorithm: str | None = None, write_plots: bool = True) -> RunResult:
-    """Run a scenario (object or TOML path); write results to ``out_dir`` if given.
+    """Run a scenario (object, TOML path or SSP archive); write results to ``out_dir`` if given.
 
     A failure of an FMU mid-run, or Ctrl-C, ends the run with what was recorded kept and
     written; ``result.outcome.status`` says which.
     """
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = scenario if isinstance(scenario, Scenario) else load_system(scenario)
     if algorithm:
         sc = sc.with_run(algorithm=algorithm)
     t_setup = time.perf_counter()

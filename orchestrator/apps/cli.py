@@ -4,7 +4,8 @@ The parser and the dispatch to the applications:
 
     pcosim demo [--out DIR]                    the main job: the ASM2 single-pantograph scenario
     pcosim build [--force] [--dir DIR]         build the FMUs (only those whose sources changed)
-    pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario
+    pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario (or an .ssp archive)
+    pcosim export SCENARIO.toml --out X.ssp    the scenario as an SSP 1.0 archive with its FMUs
     pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
     pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
     pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
@@ -81,8 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
     build.set_defaults(func=_app("cosim", "cmd_build"))
 
-    run = sub.add_parser("run", help="run a co-simulation scenario (TOML)")
-    run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml")
+    run = sub.add_parser("run", help="run a co-simulation scenario (TOML) or an SSP archive")
+    run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml, or an .ssp archive")
     run.add_argument("--out", required=True, help="output folder for results, summary and plots")
     run.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE",
                      help="override a parameter (repeatable)")
@@ -92,6 +93,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=_app("cosim", "cmd_run"))
+
+    exp = sub.add_parser("export", help="write a scenario as an SSP 1.0 archive with its FMUs, for other masters")
+    exp.add_argument("scenario", help="scenario file (TOML) or SSP archive")
+    exp.add_argument("--out", required=True, help="the .ssp file to write")
+    exp.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE",
+                     help="override a parameter (repeatable)")
+    exp.add_argument("--step", type=float, default=None, help="communication step [s]")
+    exp.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
+    exp.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    exp.set_defaults(func=_app("cosim", "cmd_export"))
 
     ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
     asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")

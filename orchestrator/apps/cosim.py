@@ -6,12 +6,12 @@ from pathlib import Path
 
 from pantograph_model.base import InputError
 
-from ..build import REPO_ROOT, build_fmus
+from ..build import REPO_ROOT, build_fmus, resolve_fmus
 from ..run import run_scenario
-from ..scenario import load_scenario
+from ..ssp import export_ssp, load_system
 from .common import out_dir
 
-__all__ = ["cmd_demo", "cmd_run", "cmd_build", "parse_set", "DEMO_SCENARIO"]
+__all__ = ["cmd_demo", "cmd_run", "cmd_build", "cmd_export", "parse_set", "DEMO_SCENARIO"]
 
 #: The main job's scenario: ASM2 and the seed pantograph at 300 km/h.
 DEMO_SCENARIO = REPO_ROOT / "scenarios" / "asm2_single.toml"
@@ -46,7 +46,7 @@ def cmd_build(a) -> int:
 def run_and_report(scenario_path, a, out: Path) -> int:
     """Run a scenario with the command line's overrides and print its summary; the exit
     status: 0 completed, 1 an FMU failed mid-run, 130 interrupted (data kept in every case)."""
-    sc = load_scenario(scenario_path)
+    sc = load_system(scenario_path)
     if getattr(a, "set", None):
         sc = sc.with_parameters(parse_set(a.set))
     changes = {k: v for k, v in (("algorithm", getattr(a, "algorithm", None)),
@@ -90,3 +90,18 @@ def cmd_run(a) -> int:
 def cmd_demo(a) -> int:
     """``pcosim demo``: the main job on the shipped defaults."""
     return run_and_report(DEMO_SCENARIO, a, out_dir(a.out))
+
+
+def cmd_export(a) -> int:
+    """``pcosim export``: a scenario (or SSP archive) as an SSP archive with its FMUs."""
+    sc = load_system(a.scenario)
+    if getattr(a, "set", None):
+        sc = sc.with_parameters(parse_set(a.set))
+    changes = {k: v for k, v in (("step", a.step), ("stop_time", a.stop_time)) if v is not None}
+    if changes:
+        sc = sc.with_run(**changes)
+    out = export_ssp(sc, resolve_fmus(sc, Path(a.build_dir) if a.build_dir else None), a.out)
+    print(f"wrote {out} ({len(sc.instances)} components, {len(sc.connections)} connections, "
+          f"{out.stat().st_size / 1e6:.1f} MB)")
+    return 0
+
