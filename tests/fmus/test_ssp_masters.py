@@ -103,3 +103,41 @@ def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_
     assert np.max(np.abs(np.angle(got[big] / ref[big]))) < 0.01
     assert abs(sig / sig_ref - 1) < 0.01
     assert r["pantograph.F_contact"][1] == 0.0  # the start-up transient: contact lost at once
+
+
+def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir):
+    """Ecos (ecospy) on the exported asm2_single archive. It takes the archive's parameters
+    but not its String parameters (the catenary keeps its default height profile,
+    7:3.0,8:2.5), and its fixed-step scheme is not ours (its first step already moves the
+    force: 157.798 N where our Jacobi holds 157.3 N and our Gauss-Seidel gives 157.796 N), so
+    it is compared with the closed form: at 0.5 ms, after 10 s, 1 % on the harmonics and
+    sigma (measured 0.63 %, 0.17 %); its phase lags by about a step (0.048 rad here, 0.019 at
+    0.2 ms, 0.096 at 1 ms: first order). Needs the Debian package libtbb12 (.ci/run installs it)."""
+    from types import SimpleNamespace
+
+    try:
+        from ecospy import EcosSimulation
+    except (ImportError, OSError) as exc:  # OSError: libtbb.so.12 missing
+        pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
+    from orchestrator.apps.closed_form import compare
+
+    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_run(stop_time=25.0)
+    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "asm2_single.ssp")
+    h, n = 5e-4, 50_000
+    sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
+    sim.init()
+    assert sim.get_real("catenary::speed") == pytest.approx(300 / 3.6)  # the parameter sets were applied
+    F, X = np.empty(n + 1), np.empty(n + 1)
+    F[0], X[0] = sim.get_real("pantograph::F_contact"), sim.get_real("catenary::x_1")
+    for k in range(1, n + 1):
+        sim.step()
+        F[k], X[k] = sim.get_real("pantograph::F_contact"), sim.get_real("catenary::x_1")
+    sim.terminate()
+    sim.free()
+    ran = sc.with_parameters({"catenary.z0_harmonics": "7:3.0,8:2.5"})
+    res = SimpleNamespace(scenario=ran, time=h * np.arange(n + 1), data={"pantograph.F_contact": F, "catenary.x_1": X})
+    _, got, ref, sig, sig_ref, _ = compare(res, None, t_start=10.0)[0]["pantograph"]
+    big = np.abs(ref) > 0.02 * np.abs(ref).max()
+    assert np.max(np.abs(np.abs(got[big]) / np.abs(ref[big]) - 1)) < 0.01
+    assert abs(sig / sig_ref - 1) < 0.01
+    assert np.max(np.abs(np.angle(got[big] / ref[big]))) < 0.1
