@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 from ecospy import EcosSimulation
 
+from orchestrator.ssp import load_ssp
+
 HERE = Path(__file__).resolve().parent
 
 
@@ -27,6 +29,14 @@ def main() -> None:
         subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "export", args.scenario, "--out", str(ssp),
                         "--stop-time", str(args.stop_time)], check=True)
         sim = EcosSimulation(ssp_path=str(ssp), step_size=args.step)
+        # Ecos applies an archive's Real parameters only: give it the Integer ones itself (a String
+        # parameter, such as the catenary's z0_harmonics, could be set with sim.set_string the same way)
+        for inst in load_ssp(ssp).instances:
+            for key, value in inst.parameters.items():
+                if isinstance(value, int) and not isinstance(value, bool):
+                    sim.set_integer(f"{inst.name}::{key}", value)
+                elif isinstance(value, str):
+                    sim.set_string(f"{inst.name}::{key}", value)
         sim.init()
         n = round(args.stop_time / args.step)
         F = np.empty(n)

@@ -120,9 +120,10 @@ class Iterative(Algorithm):
         if fixed:
             raise InputError(
                 f"instance '{fixed[0]}': its FMU cannot save and restore its state (canGetAndSetFMUstate = "
-                f"false), which iterative coupling needs to repeat a step; use algorithm 'auto' (iterates "
-                f"the others around one step of '{fixed[0]}', second order) or 'gauss-seidel' / 'jacobi' "
-                f"(no repeats, first order: a step some ten times finer for the same accuracy)")
+                f"false), which iterative coupling needs to repeat a step; use algorithm 'auto' (the others "
+                f"iterated around one step of '{fixed[0]}') or 'gauss-seidel' or 'jacobi' (no repeats); all "
+                f"three are then first order: on the shipped ASM2 scenarios about 0.2-0.5 ms for 1 %, where "
+                f"iterative coupling needs 4 ms")
 
     def describe(self) -> str:
         return (f"iterative: Gauss-Seidel sweeps from saved states until the torn inputs change by less "

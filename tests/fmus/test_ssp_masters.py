@@ -63,7 +63,8 @@ def test_libcosim_runs_the_exported_archive_as_our_jacobi_does(tmp_path, fmu_dir
         assert np.ptp(a) > 10.0  # the force really varies (the parameters reached the FMUs)
 
 
-def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir):
+@pytest.mark.parametrize("name", ["asm2_single", "asm2_double"])
+def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir, name):
     """fmpy's simulate_ssp on the exported asm2_single archive. Its scheme differs from ours in
     three ways, so it is compared with the closed form, not with our runs: it sets no
     parameters from the archive's bindings (they are read here with fmpy's own read_ssv and
@@ -81,38 +82,42 @@ def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_
 
     from orchestrator.apps.closed_form import compare
 
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_run(stop_time=25.0)
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "asm2_single.ssp")
+    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=25.0)
+    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
     params = []
     for comp in read_ssd(str(ssp)).system.elements:
         for binding in comp.parameterBindings:
             for p in read_ssv(str(ssp), binding.source).parameters:
                 if p.type != "String":  # fmpy cannot set String parameters
                     params.append(SimpleNamespace(name=f"{comp.name}.{p.name}", value=float(p.value)))
-    assert len(params) == 6  # 5 of the catenary's 6 and the pantograph's uplift
+    assert len(params) == sum(len(i.parameters) for i in sc.instances) - 1  # all but z0_harmonics
     h = 2e-4
     r = simulate_ssp(str(ssp), stop_time=25.0, step_size=h, parameter_set=SimpleNamespace(parameters=params))
     catenary = next(i for i in sc.instances if i.name == "catenary")
     ran = replace(sc, instances=tuple(replace(i, parameters={**i.parameters, "z0_harmonics": "7:3.0,8:2.5"})
                                       if i is catenary else i for i in sc.instances))
+    refs = {x for role in sc.pantographs for x in (role.force, role.position)}
     res = SimpleNamespace(scenario=ran, time=r["time"] + h,  # fmpy's row k: the outputs after step k + 1
-                          data={"pantograph.F_contact": r["pantograph.F_contact"], "catenary.x_1": r["catenary.x_1"]})
-    n, got, ref, sig, sig_ref, _ = compare(res, None, t_start=10.0)[0]["pantograph"]
-    big = np.abs(ref) > 0.02 * np.abs(ref).max()
-    assert np.max(np.abs(np.abs(got[big]) / np.abs(ref[big]) - 1)) < 0.01
-    assert np.max(np.abs(np.angle(got[big] / ref[big]))) < 0.01
-    assert abs(sig / sig_ref - 1) < 0.01
-    assert r["pantograph.F_contact"][1] == 0.0  # the start-up transient: contact lost at once
+                          data={x: r[x] for x in refs})
+    for role in sc.pantographs:
+        n, got, ref, sig, sig_ref, _ = compare(res, None, t_start=10.0)[0][role.name]
+        big = np.abs(ref) > 0.02 * np.abs(ref).max()
+        assert np.max(np.abs(np.abs(got[big]) / np.abs(ref[big]) - 1)) < 0.01, role.name
+        assert np.max(np.abs(np.angle(got[big] / ref[big]))) < 0.01, role.name
+        assert abs(sig / sig_ref - 1) < 0.01, role.name
+        assert r[role.force][1] == 0.0  # the start-up transient: contact lost at once
 
 
-def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir):
-    """Ecos (ecospy) on the exported asm2_single archive. It takes the archive's parameters
-    but not its String parameters (the catenary keeps its default height profile,
-    7:3.0,8:2.5), and its fixed-step scheme is not ours (its first step already moves the
-    force: 157.798 N where our Jacobi holds 157.3 N and our Gauss-Seidel gives 157.796 N), so
-    it is compared with the closed form: at 0.5 ms, after 10 s, 1 % on the harmonics and
-    sigma (measured 0.63 %, 0.17 %); its phase lags by about a step (0.048 rad here, 0.019 at
-    0.2 ms, 0.096 at 1 ms: first order). Needs the Debian package libtbb12 (.ci/run installs it)."""
+@pytest.mark.parametrize("name,h", [("asm2_single", 5e-4), pytest.param("asm2_double", 5e-4, marks=pytest.mark.slow)])
+def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir, name, h):
+    """Ecos (ecospy) on the exported archives. It applies the archive's Real parameters but
+    not its Integer and String ones: n_pantographs is set here through Ecos's own API before
+    it initialises, z0_harmonics is left at the FMU's default profile (harmonics 7 and 8).
+    Its fixed-step scheme is not ours (its first step already moves the force), so it is
+    compared with the closed form of what it ran: at 0.5 ms, after 10 s, 1 % on the harmonics
+    and sigma of every pantograph (measured 0.63 % for one; with the scenario's profile, up to
+    19 Hz, about 3 % at 0.5 ms: first order). Two pantographs in the slow set. Needs the
+    Debian package libtbb12 (.ci/run installs it)."""
     from types import SimpleNamespace
 
     try:
@@ -121,23 +126,30 @@ def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path
         pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
     from orchestrator.apps.closed_form import compare
 
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_run(stop_time=25.0)
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "asm2_single.ssp")
-    h, n = 5e-4, 50_000
+    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=25.0)
+    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
+    n = round(25.0 / h)
     sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
+    for inst in sc.instances:  # Ecos applies the archive's Real parameters only: Integers by its API
+        for key, value in inst.parameters.items():
+            if isinstance(value, int) and not isinstance(value, bool):
+                sim.set_integer(f"{inst.name}::{key}", value)
     sim.init()
     assert sim.get_real("catenary::speed") == pytest.approx(300 / 3.6)  # the parameter sets were applied
-    F, X = np.empty(n + 1), np.empty(n + 1)
-    F[0], X[0] = sim.get_real("pantograph::F_contact"), sim.get_real("catenary::x_1")
+    refs = sorted({x for role in sc.pantographs for x in (role.force, role.position)})
+    names = [x.replace(".", "::", 1) for x in refs]
+    data = np.empty((n + 1, len(refs)))
+    data[0] = [sim.get_real(x) for x in names]
     for k in range(1, n + 1):
         sim.step()
-        F[k], X[k] = sim.get_real("pantograph::F_contact"), sim.get_real("catenary::x_1")
+        data[k] = [sim.get_real(x) for x in names]
     sim.terminate()
     sim.free()
-    ran = sc.with_parameters({"catenary.z0_harmonics": "7:3.0,8:2.5"})
-    res = SimpleNamespace(scenario=ran, time=h * np.arange(n + 1), data={"pantograph.F_contact": F, "catenary.x_1": X})
-    _, got, ref, sig, sig_ref, _ = compare(res, None, t_start=10.0)[0]["pantograph"]
-    big = np.abs(ref) > 0.02 * np.abs(ref).max()
-    assert np.max(np.abs(np.abs(got[big]) / np.abs(ref[big]) - 1)) < 0.01
-    assert abs(sig / sig_ref - 1) < 0.01
-    assert np.max(np.abs(np.angle(got[big] / ref[big]))) < 0.1
+    ran = sc.with_parameters({"catenary.z0_harmonics": "7:3.0,8:2.5"})  # the FMU's default: not set
+    res = SimpleNamespace(scenario=ran, time=h * np.arange(n + 1), data=dict(zip(refs, data.T)))
+    for role in sc.pantographs:
+        _, got, ref, sig, sig_ref, _ = compare(res, None, t_start=10.0)[0][role.name]
+        big = np.abs(ref) > 0.02 * np.abs(ref).max()
+        assert np.max(np.abs(np.abs(got[big]) / np.abs(ref[big]) - 1)) < 0.01, role.name
+        assert abs(sig / sig_ref - 1) < 0.01, role.name
+        assert np.max(np.abs(np.angle(got[big] / ref[big]))) < 0.1, role.name
