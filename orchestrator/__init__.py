@@ -6,11 +6,12 @@ The master, in roles as in libcosim:
 - :mod:`.build` -- pcosim's FMUs built with pythonfmu, and the FMU files of a scenario;
 - :mod:`.fmi` -- one FMI 2.0 co-simulation instance, fast real I/O, its errors;
 - :mod:`.execution` -- the instances, their connections and integer time; the run loop;
-- :mod:`.algorithms` -- Jacobi, Gauss-Seidel and iterative coupling;
+- :mod:`.algorithms` -- Jacobi, Gauss-Seidel, iterative and auto coupling;
 - :mod:`.observers` -- the recorder and the progress bar;
 - :mod:`.stats` -- EN 50317 statistics of a contact-force record;
 - :mod:`.plots` -- the plotting set-up and the run's figure;
-- :mod:`.run` -- a scenario end to end (:func:`run_scenario`).
+- :mod:`.run` -- a scenario end to end (:func:`run_scenario`);
+- :mod:`.ssp` -- scenarios as SSP 1.0 archives, written and read, for other masters.
 
 The applications are in :mod:`orchestrator.apps`: the ``pcosim`` command line, the analytic
 demo, the static FE analyses and the seed paper's figures.
@@ -26,6 +27,8 @@ _EXPORTS = {
     "RunOutcome": "execution", "simulate": "execution", "ALGORITHMS": "algorithms", "Jacobi": "algorithms",
     "GaussSeidel": "algorithms", "Iterative": "algorithms", "make_algorithm": "algorithms",
     "Recorder": "observers", "ProgressBar": "observers", "RunResult": "run", "run_scenario": "run",
+    "Auto": "algorithms", "Interrupts": "execution", "Coupling": "scenario", "export_ssp": "ssp",
+    "load_ssp": "ssp", "load_system": "ssp",
 }
 __all__ = list(_EXPORTS)
 

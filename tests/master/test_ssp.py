@@ -96,3 +96,29 @@ def test_bad_archives_get_one_line_naming_the_file_and_exit_2(tmp_path, fmu_dir)
         done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(path), "--out",
                                str(tmp_path / "o"), "--no-progress"], capture_output=True, text=True)
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and message in done.stderr, done.stderr
+
+
+def test_an_archive_without_our_annotation_runs_with_the_command_line_options(tmp_path, fmu_dir):
+    """An archive as another tool writes it (no pcosim annotation): the default experiment's
+    stop time, the options of `pcosim run` for the rest."""
+    import json
+    import re
+
+    sc = load_scenario(SCENARIOS / "asm2_single.toml").with_run(stop_time=1.0)
+    ours = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "ours.ssp")
+    foreign = tmp_path / "foreign.ssp"
+    with zipfile.ZipFile(ours) as zin, zipfile.ZipFile(foreign, "w") as zout:
+        for n in zin.namelist():
+            data = zin.read(n)
+            if n == "SystemStructure.ssd":
+                data = re.sub(rb"\s*<ssd:Annotations>.*</ssd:Annotations>", b"", data, flags=re.S)
+                assert b"org.pcosim.scenario" not in data
+            zout.writestr(n, data)
+    back = load_ssp(foreign, tmp_path / "u")
+    assert back.run.stop_time == 1.0 and back.run.algorithm == "jacobi" and not back.pantographs
+    done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(foreign), "--out", str(tmp_path / "o"),
+                           "--step", "0.002", "--algorithm", "gauss-seidel", "--no-progress"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["steps"] == 500 and s["settings"]["algorithm"] == "gauss-seidel"
+    assert np.load(tmp_path / "o" / "results.npz")["pantograph.F_contact"].size == 501
