@@ -183,6 +183,13 @@ class Iterative(Algorithm):
             node.inst.do_step(t, h)
             node.out = node.get_coupled()  # the recorded-only outputs once converged
 
+    @staticmethod
+    def _read_recorded(nodes) -> None:
+        """The outputs read only for the record, once the step is final."""
+        for node in nodes:
+            if node.n_coupled < len(node.out_names):
+                node.out = node.get_out()
+
     def step(self, exe) -> int:
         t, h = exe.time, exe.step_size
         nodes = exe.nodes
@@ -226,9 +233,7 @@ class Iterative(Algorithm):
         finally:
             for node, st in zip(nodes, states):
                 node.inst.free_state(st)
-        for node in nodes:
-            if node.n_coupled < len(node.out_names):
-                node.out = node.get_out()
+        self._read_recorded(nodes)
         # the relaxation that converged is the best first guess for the next step
         if 0.0 < omega < 2.0:
             self.omega = omega
@@ -294,9 +299,7 @@ class Auto(Iterative):
         finally:
             for node, st in zip(rolled, states):
                 node.inst.free_state(st)
-        for node in nodes:
-            if node.n_coupled < len(node.out_names):
-                node.out = node.get_out()
+        self._read_recorded(nodes)
         self._prev = u0
         return 2
 

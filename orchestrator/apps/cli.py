@@ -50,6 +50,14 @@ def _string_options(p: argparse.ArgumentParser) -> None:
                    help=f"Rayleigh beta [s] (default {d.beta:g})")
 
 
+def _system_options(p: argparse.ArgumentParser) -> None:
+    """The options that change a scenario's system: parameters, step, stop time, FMU folder."""
+    p.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE", help="override a parameter (repeatable)")
+    p.add_argument("--step", type=float, default=None, help="communication step [s]")
+    p.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
+    p.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+
+
 def _app(module: str, name: str):
     """The function ``name`` of the application module ``module``, imported when first called
     (a command loads only what it needs)."""
@@ -85,23 +93,15 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a co-simulation scenario (TOML) or an SSP archive")
     run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml, or an .ssp archive")
     run.add_argument("--out", required=True, help="output folder for results, summary and plots")
-    run.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE",
-                     help="override a parameter (repeatable)")
+    _system_options(run)
     run.add_argument("--algorithm", choices=ALGORITHMS, default=None)
-    run.add_argument("--step", type=float, default=None, help="communication step [s]")
-    run.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
-    run.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=_app("cosim", "cmd_run"))
 
     exp = sub.add_parser("export", help="write a scenario as an SSP 1.0 archive with its FMUs, for other masters")
     exp.add_argument("scenario", help="scenario file (TOML) or SSP archive")
     exp.add_argument("--out", required=True, help="the .ssp file to write")
-    exp.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE",
-                     help="override a parameter (repeatable)")
-    exp.add_argument("--step", type=float, default=None, help="communication step [s]")
-    exp.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
-    exp.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    _system_options(exp)
     exp.set_defaults(func=_app("cosim", "cmd_export"))
 
     ana = sub.add_parser("analytic", help="closed-form ASM2 computations")

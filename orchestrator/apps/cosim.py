@@ -43,17 +43,20 @@ def cmd_build(a) -> int:
     return 0
 
 
-def run_and_report(scenario_path, a, out: Path) -> int:
-    """Run a scenario with the command line's overrides and print its summary; the exit
-    status: 0 completed, 1 an FMU failed mid-run, 130 interrupted (data kept in every case)."""
-    sc = load_system(scenario_path)
+def _with_options(sc, a):
+    """The scenario with the command line's --set, --algorithm, --step and --stop-time."""
     if getattr(a, "set", None):
         sc = sc.with_parameters(parse_set(a.set))
     changes = {k: v for k, v in (("algorithm", getattr(a, "algorithm", None)),
                                  ("step", getattr(a, "step", None)),
                                  ("stop_time", getattr(a, "stop_time", None))) if v is not None}
-    if changes:
-        sc = sc.with_run(**changes)
+    return sc.with_run(**changes) if changes else sc
+
+
+def run_and_report(scenario_path, a, out: Path) -> int:
+    """Run a scenario with the command line's overrides and print its summary; the exit
+    status: 0 completed, 1 an FMU failed mid-run, 130 interrupted (data kept in every case)."""
+    sc = _with_options(load_system(scenario_path), a)
     res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
                        progress=None if not getattr(a, "no_progress", False) else False)
     s = res.summary
@@ -94,12 +97,7 @@ def cmd_demo(a) -> int:
 
 def cmd_export(a) -> int:
     """``pcosim export``: a scenario (or SSP archive) as an SSP archive with its FMUs."""
-    sc = load_system(a.scenario)
-    if getattr(a, "set", None):
-        sc = sc.with_parameters(parse_set(a.set))
-    changes = {k: v for k, v in (("step", a.step), ("stop_time", a.stop_time)) if v is not None}
-    if changes:
-        sc = sc.with_run(**changes)
+    sc = _with_options(load_system(a.scenario), a)
     out = export_ssp(sc, resolve_fmus(sc, Path(a.build_dir) if a.build_dir else None), a.out)
     print(f"wrote {out} ({len(sc.instances)} components, {len(sc.connections)} connections, "
           f"{out.stat().st_size / 1e6:.1f} MB)")
