@@ -205,6 +205,10 @@ def build_fmus(out_dir: str | Path | None = None, names=None, force: bool = Fals
                validate: bool = True, log=print) -> dict[str, Path]:
     """Build (or reuse) the FMUs named (default: all) and validate them with fmpy."""
     out = Path(out_dir) if out_dir else default_build_dir()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"the FMU folder '{out}' cannot be created: {exc.strerror}") from None
     names = list(FMU_SPECS) if names is None else list(names)
     unknown = [n for n in names if n not in FMU_SPECS]
     if unknown:

@@ -13,7 +13,6 @@ import threading
 import time as _time
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from .fmi import FmuError, FmuInstance, FmuRefusedError
 from .scenario import Scenario, ScenarioError
@@ -155,35 +154,46 @@ class Execution:
 @dataclass
 class RunOutcome:
     status: str = "completed"  # completed | interrupted | failed
+    signal: int | None = None  # the signal that interrupted the run
     message: str = ""
     failed_instance: str = ""
     failed_time: float | None = None
     steps: int = 0
     wall_time: float = 0.0
-    iterations: list = field(default_factory=list)
+    sweeps: dict = field(default_factory=dict)  # sweeps a step took -> how many steps took that many
 
 
 class Interrupts:
-    """Ctrl-C (SIGINT) as a flag while FMUs run: a KeyboardInterrupt raised inside an FMU's
-    own Python code (pythonfmu runs in this interpreter) would break the FMU, so the handler
-    only records the request and the master acts on it between FMU calls. A context manager;
-    outside the main thread (where signals cannot be handled) it does nothing."""
+    """Ctrl-C (SIGINT), SIGTERM and SIGHUP as a flag while FMUs run: a KeyboardInterrupt
+    raised inside an FMU's own Python code (pythonfmu runs in this interpreter) would break the
+    FMU, so the handler only records the request (and which signal) and the master acts on it
+    between FMU calls. A context manager; outside the main thread (where signals cannot be
+    handled) it does nothing."""
+
+    SIGNALS = tuple(getattr(signal, n) for n in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, n))
 
     def __init__(self):
         self.requested = False
-        self._previous = None
+        self.signal: int | None = None
+        self._previous: dict = {}
 
     def __enter__(self) -> "Interrupts":
         if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+            for sig in self.SIGNALS:
+                self._previous[sig] = signal.signal(sig, self._handle)
         return self
 
-    def _handle(self, *_) -> None:
+    def _handle(self, signum, frame) -> None:
         self.requested = True
+        self.signal = self.signal or signum
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signal).name if self.signal else "SIGINT"
 
     def __exit__(self, *exc) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
 
 
 def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Interrupts | None = None) -> RunOutcome:
@@ -197,18 +207,21 @@ def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Int
     for obs in observers:
         obs.observe(exe, 0)
     t0 = _time.perf_counter()
-    iters = np.zeros(n_steps, dtype=np.int32)
+    sweeps: dict[int, int] = {}  # a histogram: the memory of a run does not grow with its length
     try:
         for k in range(1, n_steps + 1):
             if interrupts.requested:
                 raise KeyboardInterrupt
-            iters[k - 1] = algorithm.step(exe)
+            it = algorithm.step(exe)
+            sweeps[it] = sweeps.get(it, 0) + 1
             exe.tick += exe.step_ticks
             for obs in observers:
                 obs.observe(exe, k)
             out.steps = k
     except KeyboardInterrupt:
-        out.status, out.message = "interrupted", f"interrupted by the user at t = {exe.time:.6g} s"
+        out.status, out.signal = "interrupted", interrupts.signal or signal.SIGINT
+        who = "the user" if out.signal == signal.SIGINT else interrupts.name
+        out.message = f"interrupted by {who} at t = {exe.time:.6g} s"
     except FmuError as exc:
         out.status, out.message = "failed", str(exc)
         out.failed_instance, out.failed_time = exc.instance, exc.time
@@ -216,5 +229,5 @@ def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Int
         for obs in observers:
             obs.close(exe, out.steps)
     out.wall_time = _time.perf_counter() - t0
-    out.iterations = iters[: out.steps]
+    out.sweeps = dict(sorted(sweeps.items()))
     return out

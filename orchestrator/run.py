@@ -59,6 +59,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         raise ScenarioError(f"[run] stop_time ({sc.run.stop_time:g} s) must be a whole number of "
                             f"steps ({sc.run.step:g} s)")
     n_steps = stop_ticks // step_ticks
+    _check_record_size(sc, n_steps)
     recorded = []
     for role in sc.pantographs:
         recorded += [r for r in (role.force, role.position, role.height, role.uplift) if r]
@@ -89,7 +90,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
             stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
                                                                   ev.start, ev.end, ev.span_length,
                                                                   ev.lowpass_hz)
-    it = np.asarray(outcome.iterations)
+    n_done = sum(outcome.sweeps.values())
     summary = {
         "title": sc.title,
         "status": outcome.status,
@@ -109,8 +110,8 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         "pantographs": stats,
         "steps": outcome.steps,
         "simulated_time_s": float(t[-1]) if t.size else 0.0,
-        "iterations_per_step": {"mean": float(it.mean()) if it.size else 0.0,
-                                "max": int(it.max()) if it.size else 0,
+        "iterations_per_step": {"mean": (sum(k * n for k, n in outcome.sweeps.items()) / n_done) if n_done else 0.0,
+                                "max": max(outcome.sweeps, default=0),
                                 "unconverged_steps": getattr(algo, "unconverged_steps", 0)},
         "wall_time_s": outcome.wall_time,
         "setup_time_s": setup_time,
@@ -148,4 +149,21 @@ def _fmu_notes(sc: Scenario, paths: dict) -> list[str]:
             notes.append(f"instance '{inst.name}': its FMU cannot save and restore its state "
                          "(canGetAndSetFMUstate = false)")
     return notes
+
+
+#: The most memory the record of a run may take [bytes].
+MAX_RECORD_BYTES = 4 * 2**30
+
+
+def _check_record_size(sc: Scenario, n_steps: int) -> None:
+    """Refuse a run whose record would not fit: (samples x recorded variables) doubles."""
+    n_vars = len({r for role in sc.pantographs for r in (role.force, role.position, role.height, role.uplift) if r}
+                 | {c.source for c in sc.connections} | set(sc.record))
+    samples = n_steps // sc.run.record_every + 1
+    size = 8 * samples * (n_vars + 1)  # and the time
+    if size > MAX_RECORD_BYTES:
+        every = -(-8 * (n_steps + 1) * (n_vars + 1) // MAX_RECORD_BYTES)
+        raise ScenarioError(f"[run] the record of {samples} samples of {n_vars} variables and the time would take "
+                            f"{size / 2**30:.1f} GiB (limit {MAX_RECORD_BYTES / 2**30:g} GiB): set record_every "
+                            f">= {every} or a shorter stop_time")
 

@@ -7,6 +7,7 @@ finds or builds the FMUs). Every error names the offending key and lists the val
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -243,23 +244,33 @@ def _unknown(where: str, given, valid) -> None:
         raise ScenarioError(f"unknown key(s) {bad} in {where}; valid keys are {sorted(valid)}")
 
 
+#: The longest simulated time a scenario may ask for [s] (a day: a line of 5000 km at 200 km/h).
+MAX_STOP_TIME = 86_400.0
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _check_run(r: RunSettings) -> RunSettings:
     def bad(key, val, rng):
         raise ScenarioError(f"[run] {key} must be {rng} (got {val!r})")
-    if not (isinstance(r.stop_time, (int, float)) and r.stop_time > 0):
-        bad("stop_time", r.stop_time, "> 0 s")
-    if not (isinstance(r.step, (int, float)) and 0 < r.step <= r.stop_time):
+    if not (_number(r.stop_time) and 0 < r.stop_time <= MAX_STOP_TIME):
+        bad("stop_time", r.stop_time, f"in (0, {MAX_STOP_TIME:g}] s")
+    if not (_number(r.step) and 0 < r.step <= r.stop_time):
         bad("step", r.step, "in (0, stop_time] s")
     if r.algorithm not in ALGORITHMS:
         bad("algorithm", r.algorithm, f"one of {list(ALGORITHMS)}")
-    if not (isinstance(r.tolerance, (int, float)) and r.tolerance > 0):
-        bad("tolerance", r.tolerance, "> 0")
-    if not (isinstance(r.max_iterations, int) and r.max_iterations >= 1):
+    if not (_number(r.tolerance) and 0 < r.tolerance < 1):
+        bad("tolerance", r.tolerance, "in (0, 1)")
+    if not (isinstance(r.max_iterations, int) and not isinstance(r.max_iterations, bool) and r.max_iterations >= 1):
         bad("max_iterations", r.max_iterations, "an integer >= 1")
-    if not (isinstance(r.relaxation, (int, float)) and 0 < r.relaxation <= 1.5):
+    if not (_number(r.relaxation) and 0 < r.relaxation <= 1.5):
         bad("relaxation", r.relaxation, "in (0, 1.5]")
-    if not (isinstance(r.record_every, int) and r.record_every >= 1):
+    if not (isinstance(r.record_every, int) and not isinstance(r.record_every, bool) and r.record_every >= 1):
         bad("record_every", r.record_every, "an integer >= 1")
+    if not (isinstance(r.order, (list, tuple)) and all(isinstance(o, str) for o in r.order)):
+        bad("order", r.order, "a list of instance names")
     return replace(r, stop_time=float(r.stop_time), step=float(r.step), order=tuple(r.order))
 
 
@@ -289,6 +300,15 @@ def _connection(c, where: str) -> Connection:
 def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenario") -> Scenario:
     """Build a :class:`Scenario` from parsed TOML, refusing unknown keys."""
     _unknown(where, data, _TOP_KEYS)
+    for key, kind in (("run", dict), ("evaluation", dict), ("instances", list), ("connections", list),
+                      ("pantographs", list), ("record", list)):
+        if key in data and not isinstance(data[key], kind):
+            shape = f"a table [{key}]" if kind is dict else f"an array ({'[[' + key + ']]' if key in ('instances', 'pantographs') else key + ' = [...]'})"
+            raise ScenarioError(f"{where}: '{key}' must be {shape} (got {type(data[key]).__name__})")
+    for key in ("instances", "pantographs"):
+        for i, item in enumerate(data.get(key, [])):
+            if not isinstance(item, dict):
+                raise ScenarioError(f"{where}: [[{key}]] #{i + 1} must be a table (got {item!r})")
     run = data.get("run", {})
     _unknown(f"{where} [run]", run, _RUN_KEYS)
     ev = data.get("evaluation", {})
@@ -324,11 +344,14 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
     evaluation = Evaluation(**ev)
     for key in ("start", "end", "lowpass_hz", "span_length"):
         val = getattr(evaluation, key)
-        if not (val is None and key in ("end", "span_length")) and (
-                isinstance(val, bool) or not isinstance(val, (int, float))):
-            raise ScenarioError(f"[evaluation] {key} must be a number (got {val!r})")
-    if evaluation.lowpass_hz <= 0:
-        raise ScenarioError(f"[evaluation] lowpass_hz must be > 0 Hz (got {evaluation.lowpass_hz})")
+        if not (val is None and key in ("end", "span_length")) and not _number(val):
+            raise ScenarioError(f"[evaluation] {key} must be a finite number (got {val!r})")
+    if evaluation.start < 0:
+        raise ScenarioError(f"[evaluation] start must be >= 0 s (got {evaluation.start!r})")
+    if evaluation.end is not None and not evaluation.end > evaluation.start:
+        raise ScenarioError(f"[evaluation] end must be after start ({evaluation.start!r} s) (got {evaluation.end!r})")
+    if not 0.1 <= evaluation.lowpass_hz <= 1e4:
+        raise ScenarioError(f"[evaluation] lowpass_hz must be in [0.1, 10000] Hz (got {evaluation.lowpass_hz})")
     if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
                                                    and evaluation.span_length > 0):
         raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")

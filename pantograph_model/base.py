@@ -68,3 +68,5 @@ def read_toml(path, what: str, error: type[InputError] = InputError) -> dict:
         raise error(f"{what} '{p}' cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{what} '{p}' is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{what} '{p}' is nested too deeply to be read") from None

@@ -55,7 +55,8 @@ def _with_options(sc, a):
 
 def run_and_report(scenario_path, a, out: Path) -> int:
     """Run a scenario with the command line's overrides and print its summary; the exit
-    status: 0 completed, 1 an FMU failed mid-run, 130 interrupted (data kept in every case)."""
+    status: 0 completed, 1 an FMU failed mid-run, 128 + the signal when interrupted (130 for
+    Ctrl-C, 143 for SIGTERM, 129 for SIGHUP; data kept in every case)."""
     sc = _with_options(load_system(scenario_path), a)
     res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
                        progress=None if not getattr(a, "no_progress", False) else False)
@@ -79,9 +80,9 @@ def run_and_report(scenario_path, a, out: Path) -> int:
     if res.outcome.status == "failed":
         print(f"pcosim: error: {res.outcome.message} (recorded data kept)", file=sys.stderr)
         return 1
-    if res.outcome.status == "interrupted":
+    if res.outcome.status == "interrupted":  # the shell's convention: 128 + the signal
         print(f"pcosim: {res.outcome.message} (recorded data kept)", file=sys.stderr)
-        return 130
+        return 128 + int(res.outcome.signal or 2)
     return 0
 
 

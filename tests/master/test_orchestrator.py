@@ -149,19 +149,23 @@ def test_fmu_failing_mid_run_keeps_what_was_recorded(tmp_path, fmu_dir):
     assert t.size == 64 and t[-1] == pytest.approx(0.252)
 
 
-def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir):
-    """A real SIGINT (Ctrl-C) arrives while the FMUs step at t = 1 s (sent by a test FMU to
-    its own process): the run ends between two steps, exit 130, what was recorded written."""
+@pytest.mark.parametrize("sig,code,who", [("SIGINT", 130, "the user"), ("SIGTERM", 143, "SIGTERM"),
+                                          ("SIGHUP", 129, "SIGHUP")])
+def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir, sig, code, who):
+    """A real SIGINT (Ctrl-C), SIGTERM or SIGHUP arrives while the FMUs step at t = 1 s (sent
+    by a test FMU to its own process): the run ends between two steps with 128 + the signal,
+    what was recorded written."""
     fmu, _ = build_fmu(FmuSpec("InterruptingPantograph", str(TEST_FMUS / "pcosim_test_interrupting.py"),
                                ("pantograph_model",)), tmp_path)
     p = tmp_path / "interrupted.toml"
     p.write_text(SINGLE.read_text().replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"'))
     out = tmp_path / "out"
+    import os
     proc = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "run", str(p), "--out", str(out),
                            "--build-dir", str(fmu_dir), "--stop-time", "3000", "--no-progress"],
-                          capture_output=True, text=True, timeout=600)
-    assert proc.returncode == 130, proc.stderr
-    assert "interrupted by the user" in proc.stderr and "recorded data kept" in proc.stderr
+                          capture_output=True, text=True, timeout=600, env={**os.environ, "PCOSIM_TEST_SIGNAL": sig})
+    assert proc.returncode == code, proc.stderr
+    assert f"interrupted by {who}" in proc.stderr and "recorded data kept" in proc.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "interrupted" and s["steps"] == 250  # stopped after the step ending at 1 s
     assert np.load(out / "results.npz")["time"].size == s["steps"] + 1

@@ -1,5 +1,6 @@
-"""Test-only FMU: the 3-mass pantograph that sends its own process a SIGINT (what Ctrl-C
-sends) when a step reaches t = 1 s: a Ctrl-C at a known moment of a run, with no timing."""
+"""Test-only FMU: the 3-mass pantograph that sends its own process a signal when a step
+reaches t = 1 s: SIGINT (what Ctrl-C sends) or the one named in the environment variable
+PCOSIM_TEST_SIGNAL (e.g. SIGTERM): an interrupt at a known moment of a run, with no timing."""
 import os
 import signal
 from dataclasses import replace
@@ -13,7 +14,7 @@ class InterruptingPantograph(LumpedPantographSlave):
 
     def do_step(self, current_time, step_size):
         if current_time < 1.0 <= current_time + step_size:
-            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), getattr(signal, os.environ.get("PCOSIM_TEST_SIGNAL", "SIGINT")))
         return super().do_step(current_time, step_size)
 
 
