@@ -75,6 +75,7 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     def _build(self):
         import catenary_model as cm
         try:
+            self.check_parameters()
             params = cm.ASM2Parameters(T=self.T, k=self.k, mu=self.mu, alpha=self.alpha, beta=self.beta)
             if self.n_pantographs not in (1, 2):
                 raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")

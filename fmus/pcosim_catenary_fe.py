@@ -54,6 +54,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
     def exit_initialization_mode(self):
         from catenary_model.fe import assemble, check_mesh_size, load_design
         try:
+            self.check_parameters()
             if self.n_pantographs not in (1, 2):
                 raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")
             if self.n_pantographs == 2 and not self.L > 0:

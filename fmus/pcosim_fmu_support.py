@@ -7,6 +7,8 @@ writes neither).
 """
 from __future__ import annotations
 
+import math
+
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
@@ -158,6 +160,14 @@ class StateAndRealIO:
     def _set_fmu_state(self, state):
         restore(self, state, self.model)
 
+    def check_parameters(self) -> None:
+        """Every Real parameter finite, else ValueError naming it (what the FMU logs)."""
+        for name, caus, _, _, _, start in self.TABLE:
+            if caus == "parameter" and isinstance(start, float):
+                value = getattr(self, _attr(name))
+                if not math.isfinite(value):
+                    raise ValueError(f"parameter '{name}' must be a finite number (got {value})")
+
 
 # --- a lumped pantograph of any number of masses --------------------------------------------------
 
@@ -216,6 +226,7 @@ class LumpedPantographSlave(StateAndRealIO, Fmi2Slave):
         from pantograph_model import PantographDynamics, PantographParameters
         n = self.N_MASSES
         try:
+            self.check_parameters()
             params = PantographParameters(
                 m=tuple(getattr(self, f"m_{i + 1}") for i in range(n)),
                 c=tuple(getattr(self, f"c_{i + 1}") for i in range(n)),

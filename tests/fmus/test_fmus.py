@@ -121,6 +121,10 @@ def test_state_save_restore_exact(fmu_dir, name, params, inp, outs):
     ("CatenaryASM2", "z0_harmonics", "7-3", "'z0_harmonics' must be"),
     ("CatenaryASM2", "z0_file", "/no/such/profile.txt", "does not exist"),
     ("Pantograph3Mass", "m[2]", 0.0, "parameter 'm[1]' must be > 0 (got 0)"),
+    ("CatenaryASM2", "x_start", float("nan"), "parameter 'x_start' must be a finite number (got nan)"),
+    ("CatenaryASM2", "F_mean", float("inf"), "parameter 'F_mean' must be a finite number (got inf)"),
+    ("CatenaryFE", "x_start", float("nan"), "parameter 'x_start' must be a finite number (got nan)"),
+    ("Pantograph3Mass", "F_static", float("nan"), "parameter 'F_static' must be a finite number (got nan)"),
 ])
 def test_bad_parameter_refused_with_logged_reason(fmu_dir, name, param, value, message):
     inst = FmuInstance("bad", fmu_dir / f"{name}.fmu")
