@@ -8,16 +8,19 @@ step. :func:`simulate` runs that loop.
 """
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
 import time as _time
 from dataclasses import dataclass, field
-
+from typing import Callable
 
 from .fmi import FmuError, FmuInstance, FmuRefusedError
 from .scenario import Scenario, ScenarioError
 
-__all__ = ["TICKS_PER_SECOND", "to_ticks", "Execution", "RunOutcome", "Interrupts", "simulate"]
+__all__ = ["TICKS_PER_SECOND", "to_ticks", "Execution", "RunOutcome", "Interrupts", "RunDiverged",
+           "FmuCallTimeout", "Watchdog", "simulate"]
 
 TICKS_PER_SECOND = 1_000_000_000
 
@@ -151,6 +154,115 @@ class Execution:
             inst.close()
 
 
+class RunDiverged(RuntimeError):
+    """An observed value became non-finite or went beyond its limit: the run cannot be trusted
+    from here on (raised by the :class:`~.observers.Guard`)."""
+
+    def __init__(self, instance: str, variable: str, time: float, message: str):
+        self.instance, self.variable, self.time = instance, variable, time
+        super().__init__(message)
+
+
+class FmuCallTimeout(RuntimeError):
+    """Raised in the main thread when the FMU calls of a step (or of the set-up) took longer
+    than the watchdog's timeout."""
+
+
+class Watchdog:
+    """A timeout on the FMU calls of each communication step and of the set-up.
+
+    The master ``arm``s it before a step's calls and ``disarm``s it after. A thread checks it;
+    when the calls have taken longer than ``timeout`` seconds it sends SIGALRM to the main
+    thread, whose handler raises :class:`FmuCallTimeout` there: inside an FMU that runs Python
+    code in this interpreter (pythonfmu), which then fails its call, or in the master. If the
+    calls still have not returned after a second ``timeout`` (native code that cannot be
+    interrupted, or an FMU that swallowed the exception), ``on_stuck(message)`` is called from
+    the watchdog's thread (to write what was computed) and the process ends with status 1.
+    Outside the main thread it only measures (``fired`` is set) and never ends the process."""
+
+    def __init__(self, timeout: float, on_stuck: Callable[[str], None] | None = None, exe=None):
+        self.timeout = float(timeout)
+        self.on_stuck = on_stuck
+        self.exe = exe
+        self.fired: str = ""  # what timed out, once it has
+        self._since: float | None = None
+        self._what = ""
+        self._limit = self.timeout
+        self._setting = "call_timeout"
+        self._wake = threading.Event()
+        self._done = False
+        self._thread: threading.Thread | None = None
+        self._previous = None
+        self._main = threading.current_thread() is threading.main_thread()
+
+    def __enter__(self) -> "Watchdog":
+        if self._main and hasattr(signal, "SIGALRM"):
+            self._previous = signal.signal(signal.SIGALRM, self._alarm)
+        self._thread = threading.Thread(target=self._watch, name="pcosim-watchdog", daemon=True)
+        self._thread.start()
+        return self
+
+    def arm(self, what: str, timeout: float | None = None, setting: str = "call_timeout") -> None:
+        """Start the clock of calls ``what`` (e.g. "in the step from t = 1 s"); ``timeout``
+        and its ``setting`` name replace the watchdog's own until the next ``arm``."""
+        self._what = what
+        self._limit = self.timeout if timeout is None else float(timeout)
+        self._setting = setting
+        self._since = _time.monotonic()
+
+    def disarm(self) -> None:
+        self._since = None
+
+    def message(self) -> str:
+        busy = [n for n, i in (self.exe.instances.items() if self.exe else ()) if getattr(i, "in_call", "")]
+        who = (f"instance '{busy[0]}': its {self.exe.instances[busy[0]].in_call} call" if busy
+               else "the FMU calls")
+        return f"{who} {self._what} did not return within {self._limit:g} s ([run] {self._setting})"
+
+    def _alarm(self, signum, frame) -> None:
+        if self._since is not None:
+            raise FmuCallTimeout(self.fired or self.message())
+
+    def _watch(self) -> None:
+        stage = 0
+        while not self._done:
+            since = self._since
+            if since is None:
+                stage = 0
+                self._wake.wait(min(self.timeout / 4, 1.0))
+                continue
+            late, limit = _time.monotonic() - since, self._limit
+            if late < limit * (stage + 1):
+                self._wake.wait(min(limit * (stage + 1) - late, limit / 4, 1.0) + 1e-3)
+                continue
+            if self._since is not since:  # the calls returned meanwhile
+                continue
+            if stage == 0:
+                self.fired = self.message()
+                stage = 1
+                if self._main and self._previous is not None:
+                    signal.pthread_kill(threading.main_thread().ident, signal.SIGALRM)
+            elif self._main:
+                msg = f"{self.fired} and could not be interrupted: the process ends here"
+                try:
+                    if self.on_stuck:
+                        self.on_stuck(msg)
+                finally:
+                    print(f"pcosim: error: {msg} (recorded data kept)", file=sys.stderr, flush=True)
+                    os._exit(1)
+            else:
+                return
+
+    def __exit__(self, *exc) -> None:
+        self._done = True
+        self._since = None
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join()
+        if self._previous is not None:
+            signal.signal(signal.SIGALRM, self._previous)
+
+
 @dataclass
 class RunOutcome:
     status: str = "completed"  # completed | interrupted | failed
@@ -196,33 +308,49 @@ class Interrupts:
             signal.signal(sig, previous)
 
 
-def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Interrupts | None = None) -> RunOutcome:
+def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Interrupts | None = None,
+             watchdog: Watchdog | None = None) -> RunOutcome:
     """Run ``n_steps`` communication steps, showing the execution to every observer after
     initialisation and after each step; stops cleanly on Ctrl-C (``interrupts``, else its
-    own) or an FMU failure, keeping what was observed. The observers are closed at the end."""
+    own), an FMU failure, a step whose FMU calls exceed the ``watchdog``'s timeout or an
+    observer finding the run diverged, keeping what was observed. The observers are closed
+    at the end."""
     if interrupts is None:
         with Interrupts() as own:
-            return simulate(exe, algorithm, observers, n_steps, own)
+            return simulate(exe, algorithm, observers, n_steps, own, watchdog)
     out = RunOutcome()
-    for obs in observers:
-        obs.observe(exe, 0)
     t0 = _time.perf_counter()
     sweeps: dict[int, int] = {}  # a histogram: the memory of a run does not grow with its length
+    arm = watchdog.arm if watchdog else (lambda what: None)
+    disarm = watchdog.disarm if watchdog else (lambda: None)
     try:
+        for obs in observers:
+            obs.observe(exe, 0)
         for k in range(1, n_steps + 1):
             if interrupts.requested:
                 raise KeyboardInterrupt
+            arm(f"in the step from t = {exe.time:.6g} s")
             it = algorithm.step(exe)
+            disarm()
             sweeps[it] = sweeps.get(it, 0) + 1
             exe.tick += exe.step_ticks
+            out.steps = k
             for obs in observers:
                 obs.observe(exe, k)
-            out.steps = k
     except KeyboardInterrupt:
         out.status, out.signal = "interrupted", interrupts.signal or signal.SIGINT
         who = "the user" if out.signal == signal.SIGINT else interrupts.name
         out.message = f"interrupted by {who} at t = {exe.time:.6g} s"
-    except FmuError as exc:
+    except (FmuError, FmuCallTimeout) as exc:
+        disarm()
+        out.status = "failed"
+        if watchdog and watchdog.fired:
+            out.message, out.failed_time = watchdog.fired, exe.time
+            out.failed_instance = next((n for n, i in exe.instances.items() if getattr(i, "in_call", "")), "")
+        else:
+            out.message = str(exc)
+            out.failed_instance, out.failed_time = getattr(exc, "instance", ""), getattr(exc, "time", exe.time)
+    except RunDiverged as exc:
         out.status, out.message = "failed", str(exc)
         out.failed_instance, out.failed_time = exc.instance, exc.time
     finally:

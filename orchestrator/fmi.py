@@ -119,7 +119,12 @@ def _extracted(path: str, mtime: float) -> tuple:
         items = tuple((it.name, int(it.value)) for it in (dt.items if dt is not None and dt.items else []))
         variables[v.name] = Variable(v.name, v.valueReference, v.type, v.causality,
                                      v.variability, unit, v.start, v.description or "", items)
-    return md, extract(path), variables, _unit_definitions(md)
+    try:
+        unzip = extract(path)
+    except OSError as exc:  # a full or limited temporary folder
+        raise InputError(f"FMU file '{path}' cannot be unpacked into the temporary folder: "
+                         f"{exc.strerror or exc}") from None
+    return md, unzip, variables, _unit_definitions(md)
 
 
 def model_info(path: str | Path):
@@ -173,6 +178,8 @@ class FmuInstance:
             self._free_state = self._raw("fmi2FreeFMUstate")
         self.time: float | None = None
         self.failed = False
+        self.in_call = ""  # the FMI call under way, for the watchdog's message
+        self.initialized = False  # out of initialisation mode (so fmi2Terminate is allowed)
 
     # -- logging and calls ------------------------------------------------------------------
     def errors(self) -> list[str]:
@@ -277,7 +284,10 @@ class FmuInstance:
         self._call("enterInitializationMode", self.fmu.enterInitializationMode, error=FmuRefusedError)
 
     def exit_initialization(self) -> None:
+        self.in_call = "exitInitializationMode"
         self._call("exitInitializationMode", self.fmu.exitInitializationMode, error=FmuRefusedError)
+        self.in_call = ""
+        self.initialized = True
 
     def _raw(self, fname: str):
         """The bare ctypes function (fmpy's wrapper adds Python work to every call)."""
@@ -285,9 +295,17 @@ class FmuInstance:
 
     def do_step(self, t: float, h: float) -> None:
         self.time = t
-        if self._do_step(self.fmu.component, t, h, 1) > 1:
+        self.in_call = "doStep"  # left set when the call does not return cleanly
+        status = self._do_step(self.fmu.component, t, h, 1)
+        if status > 1:
+            if status == 2:  # fmi2Discard: the instance survives, it could not complete the step
+                why = self.errors() or [f"it could not complete the step from t = {t:.6g} s "
+                                        "(fmi2DoStep returned fmi2Discard)"]
+                raise FmuError(self.name, "doStep", why, t + h)
             self.failed = True
-            raise FmuError(self.name, "doStep", self.errors() or ["fmi2DoStep failed"], t + h)
+            raise FmuError(self.name, "doStep", self.errors() or [f"fmi2DoStep failed ({_STATUS[min(status, 5)]})"],
+                           t + h)
+        self.in_call = ""
 
     def get_state(self):
         state = fmi2FMUstate()
@@ -315,7 +333,7 @@ class FmuInstance:
         self._closed = True
         if self.failed:
             return
-        for fn in (self.fmu.terminate, self.fmu.freeInstance):
+        for fn in (self.fmu.terminate, self.fmu.freeInstance) if self.initialized else (self.fmu.freeInstance,):
             try:
                 fn()
             except FMICallException as exc:  # the run's results stand; say what went wrong

@@ -5,11 +5,14 @@ An observer has ``observe(exe, step_index)`` (step 0: after initialisation) and
 """
 from __future__ import annotations
 
+import math
 import sys
 
 import numpy as np
 
-__all__ = ["Recorder", "ProgressBar"]
+from .execution import RunDiverged
+
+__all__ = ["Recorder", "ProgressBar", "Guard", "Bound"]
 
 
 class Recorder:
@@ -74,3 +77,49 @@ class ProgressBar:
     def close(self, exe, steps: int) -> None:
         self._bar.update(steps - self._shown)
         self._bar.close()
+
+
+class Bound:
+    """A limit on the magnitude of one output: ``|value| <= limit`` (in the output's unit)."""
+
+    def __init__(self, ref: str, limit: float, unit: str, setting: str, si_limit: float, si_unit: str):
+        self.ref, self.limit, self.unit = ref, float(limit), unit
+        self.setting, self.si_limit, self.si_unit = setting, si_limit, si_unit
+
+
+class Guard:
+    """Stops a diverging run: after initialisation and every step it checks that every value
+    the master reads is finite and that the bounded outputs (forces, wire heights) stay
+    within their limits, else raises :class:`~.execution.RunDiverged` naming the instance,
+    the variable, the value and the time. Put it after the recorder, so the offending
+    sample is kept with the rest."""
+
+    def __init__(self, exe, bounds: list[Bound] = ()):
+        index = {n: i for i, n in enumerate(exe.names)}
+        self._nodes = list(zip(exe.names, exe.nodes))
+        self._bounds = []
+        for b in bounds:
+            inst, var = b.ref.split(".", 1)
+            node = exe.nodes[index[inst]]
+            if var in node.out_names:
+                self._bounds.append((node, node.out_names.index(var), b))
+
+    def observe(self, exe, step_index: int) -> None:
+        for name, node in self._nodes:
+            if not math.isfinite(sum(node.out)):
+                for var, value in zip(node.out_names, node.out):
+                    if not math.isfinite(value):
+                        raise RunDiverged(name, var, exe.time, f"instance '{name}': {var} = {value} at "
+                                          f"t = {exe.time:.6g} s: the run diverged")
+        for node, k, b in self._bounds:
+            value = node.out[k]
+            if abs(value) > b.limit:
+                unit = f" {b.unit}" if b.unit else ""
+                si = f" ({b.si_limit:g} {b.si_unit})" if b.unit != b.si_unit else ""
+                raise RunDiverged(b.ref.split(".", 1)[0], b.ref.split(".", 1)[1], exe.time,
+                                  f"instance '{b.ref.split('.', 1)[0]}': {b.ref.split('.', 1)[1]} = {value:.4g}{unit} "
+                                  f"at t = {exe.time:.6g} s is beyond {b.limit:g}{unit}{si} ([run] {b.setting}): "
+                                  "the run diverged")
+
+    def close(self, exe, steps: int) -> None:
+        """Nothing to release."""

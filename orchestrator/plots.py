@@ -49,5 +49,5 @@ def contact_force_figure(path: Path, sc, t, data) -> None:
     axes[2].set_xlabel("position x [m]")
     for ax in axes:
         ax.legend(fontsize=7, ncol=2)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,9 +16,10 @@ import numpy as np
 
 from .algorithms import Iterative, make_algorithm
 from .build import resolve_fmus
-from .execution import Execution, Interrupts, RunOutcome, simulate, to_ticks
-from .fmi import model_info
-from .observers import ProgressBar, Recorder
+from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, simulate, to_ticks
+from .fmi import FmuError, model_info, unit_definitions
+from .observers import Bound, Guard, ProgressBar, Recorder
+from .output import OutputFolder
 from .plots import contact_force_figure
 from .scenario import Scenario, ScenarioError
 from .ssp import load_system
@@ -35,6 +37,7 @@ class RunResult:
     statistics: dict  # pantograph name -> EN 50317 figures
     summary: dict
     out_dir: Path | None
+    late_signal: int | None = None  # a signal that arrived while the files were written
 
 
 def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = None,
@@ -42,8 +45,11 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
                  algorithm: str | None = None, write_plots: bool = True) -> RunResult:
     """Run a scenario (object, TOML path or SSP archive); write results to ``out_dir`` if given.
 
-    A failure of an FMU mid-run, or Ctrl-C, ends the run with what was recorded kept and
-    written; ``result.outcome.status`` says which.
+    Everything is checked before the output folder is touched. A failure of an FMU mid-run,
+    a diverging run, an FMU call that does not return, or Ctrl-C ends the run with what was
+    recorded kept and written; ``result.outcome.status`` says which. The files are written
+    whole or not at all (:class:`~.output.OutputFolder`), and a signal arriving while they
+    are written waits until they are (``result.late_signal``).
     """
     sc = scenario if isinstance(scenario, Scenario) else load_system(scenario)
     if algorithm:
@@ -59,82 +65,164 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         raise ScenarioError(f"[run] stop_time ({sc.run.stop_time:g} s) must be a whole number of "
                             f"steps ({sc.run.step:g} s)")
     n_steps = stop_ticks // step_ticks
-    _check_record_size(sc, n_steps)
-    recorded = []
-    for role in sc.pantographs:
-        recorded += [r for r in (role.force, role.position, role.height, role.uplift) if r]
-    recorded += [c.source for c in sc.connections]
-    recorded += list(sc.record)
-    with Interrupts() as interrupts:  # Ctrl-C from here on ends the run between FMU calls
+    recorded = _recorded(sc)
+    _check_record_size(sc, n_steps, len(recorded))
+    run = _Run(sc, paths, couplings, algo, sc.warnings(paths), t_setup, write_plots)
+    with (OutputFolder(out_dir) if out_dir is not None else nullcontext()) as folder, Interrupts() as interrupts:
+        # from here on, Ctrl-C (SIGTERM, SIGHUP) ends the run between FMU calls
         exe = Execution(sc, paths, observed=recorded, couplings=couplings)
+        rec = None
         try:
-            exe.initialize(algo)
-            if interrupts.requested:
-                raise KeyboardInterrupt("during the set-up of the FMUs, before the first step: nothing was run")
-            rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
-            setup_time = time.perf_counter() - t_setup
-            show = sys.stderr.isatty() if progress is None else progress
-            observers = [rec] + ([ProgressBar(n_steps)] if show and n_steps > 2000 else [])
-            outcome = simulate(exe, algo, observers, n_steps, interrupts)
+            with Watchdog(sc.run.call_timeout, exe=exe,
+                          on_stuck=lambda msg: run.finish(_stuck(msg, exe), rec, folder)) as watchdog:
+                watchdog.arm("in the set-up", sc.run.setup_timeout, "setup_timeout")
+                try:
+                    exe.initialize(algo)
+                except FmuError:
+                    if watchdog.fired:
+                        raise ScenarioError(watchdog.fired) from None
+                    raise
+                except FmuCallTimeout as exc:
+                    raise ScenarioError(str(exc)) from None
+                watchdog.disarm()
+                if interrupts.requested:
+                    raise KeyboardInterrupt("during the set-up of the FMUs, before the first step: nothing was run")
+                rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
+                run.setup_time = time.perf_counter() - t_setup
+                show = sys.stderr.isatty() if progress is None else progress
+                observers = [rec, Guard(exe, _bounds(sc, paths))]
+                observers += [ProgressBar(n_steps)] if show and n_steps > 2000 else []
+                outcome = simulate(exe, algo, observers, n_steps, interrupts, watchdog)
         finally:
             exe.close()
-    t = rec.times
-    data = {ref: rec.column(ref) for ref in rec.variables}
-    ev = sc.evaluation
-    stats = {}
+        result = run.finish(outcome, rec, folder)
+        result.late_signal = interrupts.signal if interrupts.requested and outcome.status != "interrupted" else None
+    return result
+
+
+def _stuck(message: str, exe: Execution) -> RunOutcome:
+    """The outcome of a run whose FMU calls could not be interrupted."""
+    return RunOutcome(status="failed", message=message, failed_time=exe.time, steps=exe.tick // exe.step_ticks,
+                      failed_instance=next((n for n, i in exe.instances.items() if i.in_call), ""))
+
+
+def _recorded(sc: Scenario) -> list[str]:
+    """Every variable a run records: the pantographs' roles, the connections' sources, the
+    scenario's ``record``."""
+    out = [r for role in sc.pantographs for r in (role.force, role.position, role.height, role.uplift) if r]
+    out += [c.source for c in sc.connections] + list(sc.record)
+    return list(dict.fromkeys(out))
+
+
+def _bounds(sc: Scenario, paths: dict) -> list[Bound]:
+    """The limits of the pantographs' contact forces and wire heights, in each output's unit."""
+    out = []
     for role in sc.pantographs:
-        stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz)
-        if role.uplift:
-            stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
-        if ev.span_length and role.position:
-            stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
-                                                                  ev.start, ev.end, ev.span_length,
-                                                                  ev.lowpass_hz)
-    n_done = sum(outcome.sweeps.values())
-    summary = {
-        "title": sc.title,
-        "status": outcome.status,
-        "message": outcome.message,
-        "settings": {"algorithm": algo.name, "coupling": algo.describe(), "step_s": sc.run.step,
-                     "stop_time_s": sc.run.stop_time,
-                     "tolerance": sc.run.tolerance if isinstance(algo, Iterative) else None,
-                     "max_iterations": sc.run.max_iterations if isinstance(algo, Iterative) else None,
-                     "relaxation": sc.run.relaxation if isinstance(algo, Iterative) else None,
-                     "evaluation_window_s": [ev.start, ev.end if ev.end is not None else sc.run.stop_time],
-                     "lowpass_hz": ev.lowpass_hz},
-        "instances": {i.name: {"fmu": str(paths[i.name]), "parameters": i.parameters} for i in sc.instances},
-        "units": [k.note for k in couplings if k.note],
-        "fmu_notes": _fmu_notes(sc, paths),
-        "transformations": {k.target: {"source": k.source, "factor": k.factor, "offset": k.offset}
-                            for k in couplings if (k.factor, k.offset) != (1.0, 0.0)},
-        "pantographs": stats,
-        "steps": outcome.steps,
-        "simulated_time_s": float(t[-1]) if t.size else 0.0,
-        "iterations_per_step": {"mean": (sum(k * n for k, n in outcome.sweeps.items()) / n_done) if n_done else 0.0,
-                                "max": max(outcome.sweeps, default=0),
-                                "unconverged_steps": getattr(algo, "unconverged_steps", 0)},
-        "wall_time_s": outcome.wall_time,
-        "setup_time_s": setup_time,
-        "real_time_factor": (float(t[-1]) / outcome.wall_time) if outcome.wall_time > 0 and t.size else None,
-    }
-    if outcome.status == "failed":
-        summary["failure"] = {"instance": outcome.failed_instance, "time_s": outcome.failed_time}
-    out = None
-    if out_dir is not None:
-        out = Path(out_dir)
-        if out.exists() and not out.is_dir():
-            raise ScenarioError(f"--out '{out}' exists and is not a folder")
-        out.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(out / "results.npz", time=t, **data)
+        for ref, limit, si_unit, setting in ((role.force, sc.run.force_limit, "N", "force_limit"),
+                                             (role.height, sc.run.height_limit, "m", "height_limit"),
+                                             (role.uplift, sc.run.height_limit, "m", "height_limit")):
+            if not ref:
+                continue
+            inst, var = ref.split(".", 1)
+            unit = model_info(paths[inst])[2][var].unit
+            ud = unit_definitions(paths[inst]).get(unit)
+            factor = ud.factor if ud is not None else 1.0
+            out.append(Bound(ref, limit / factor, unit or si_unit, setting, limit, si_unit))
+    return out
+
+
+@dataclass
+class _Run:
+    """What a run's results are made of, besides the outcome and the record."""
+
+    sc: Scenario
+    paths: dict
+    couplings: list
+    algo: object
+    warnings: list
+    t_setup: float
+    write_plots: bool
+    setup_time: float = 0.0
+
+    def finish(self, outcome: RunOutcome, rec: Recorder | None, folder: OutputFolder | None) -> RunResult:
+        """The statistics and the summary; the files written when there is a ``folder``."""
+        sc, ev = self.sc, self.sc.evaluation
+        t = rec.times if rec is not None else np.zeros(0)
+        data = {ref: rec.column(ref) for ref in rec.variables} if rec is not None else {}
+        stats = {}
+        for role in sc.pantographs if rec is not None else ():
+            stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz)
+            if role.uplift:
+                stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
+            if ev.span_length and role.position:
+                stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
+                                                                      ev.start, ev.end, ev.span_length,
+                                                                      ev.lowpass_hz)
+        summary = self._summary(outcome, t, stats)
+        if folder is not None:
+            _write(folder, summary, sc, t, data, self.write_plots)
+        return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
+
+    def _summary(self, outcome: RunOutcome, t: np.ndarray, stats: dict) -> dict:
+        sc, algo, ev = self.sc, self.algo, self.sc.evaluation
+        iterative = isinstance(algo, Iterative)
+        n_done = sum(outcome.sweeps.values())
+        summary = {
+            "title": sc.title,
+            "status": outcome.status,
+            "message": outcome.message,
+            "warnings": self.warnings,
+            "settings": {"algorithm": algo.name, "coupling": algo.describe(), "step_s": sc.run.step,
+                         "stop_time_s": sc.run.stop_time,
+                         "tolerance": sc.run.tolerance if iterative else None,
+                         "max_iterations": sc.run.max_iterations if iterative else None,
+                         "relaxation": sc.run.relaxation if iterative else None,
+                         "evaluation_window_s": [ev.start, ev.end if ev.end is not None else sc.run.stop_time],
+                         "lowpass_hz": ev.lowpass_hz,
+                         "limits": {"force_N": sc.run.force_limit, "height_m": sc.run.height_limit,
+                                    "call_timeout_s": sc.run.call_timeout,
+                                    "setup_timeout_s": sc.run.setup_timeout}},
+            "instances": {i.name: {"fmu": str(self.paths[i.name]), "parameters": i.parameters}
+                          for i in sc.instances},
+            "units": [k.note for k in self.couplings if k.note],
+            "fmu_notes": _fmu_notes(sc, self.paths),
+            "transformations": {k.target: {"source": k.source, "factor": k.factor, "offset": k.offset}
+                                for k in self.couplings if (k.factor, k.offset) != (1.0, 0.0)},
+            "pantographs": stats,
+            "steps": outcome.steps,
+            "simulated_time_s": float(t[-1]) if t.size else 0.0,
+            "iterations_per_step": {"mean": (sum(k * n for k, n in outcome.sweeps.items()) / n_done) if n_done else 0.0,
+                                    "max": max(outcome.sweeps, default=0),
+                                    "unconverged_steps": getattr(algo, "unconverged_steps", 0)},
+            "wall_time_s": outcome.wall_time,
+            "setup_time_s": self.setup_time,
+            "real_time_factor": (float(t[-1]) / outcome.wall_time) if outcome.wall_time > 0 and t.size else None,
+        }
+        if outcome.status == "failed":
+            summary["failure"] = {"instance": outcome.failed_instance, "time_s": outcome.failed_time}
+        return summary
+
+
+def _write(folder: OutputFolder, summary: dict, sc: Scenario, t: np.ndarray, data: dict, write_plots: bool) -> None:
+    """The run's files, each whole: the records (NumPy and CSV), the plot, the summary last."""
+    def npz(path):
+        with open(path, "wb") as f:
+            np.savez_compressed(f, time=t, **data)
+
+    def csv(path):
         cols = ["time"] + list(data)
-        np.savetxt(out / "results.csv", np.column_stack([t] + [data[c] for c in data]), delimiter=",",
+        np.savetxt(path, np.column_stack([t] + [data[c] for c in data]), delimiter=",",
                    header=",".join(cols), comments="", fmt="%.10g")
-        summary["files"] = ["results.npz", "results.csv", "summary.json"]
-        if write_plots and t.size > 8 and sc.pantographs:
-            contact_force_figure(out / "contact_force.png", sc, t, data)
-            summary["files"].append("contact_force.png")
-        (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
-    return RunResult(sc, outcome, t, data, stats, summary, out)
+
+    folder.add("results.npz", npz)
+    folder.add("results.csv", csv)
+    files = ["results.npz", "results.csv", "summary.json"]
+    if write_plots and t.size > 8 and sc.pantographs:
+        folder.add("contact_force.png", lambda path: contact_force_figure(path, sc, t, data))
+        files.insert(2, "contact_force.png")
+    summary["files"] = files
+    folder.add("summary.json", lambda path: path.write_text(json.dumps(summary, indent=2, default=float)))
+    folder.commit()
 
 
 def _fmu_notes(sc: Scenario, paths: dict) -> list[str]:
@@ -155,10 +243,8 @@ def _fmu_notes(sc: Scenario, paths: dict) -> list[str]:
 MAX_RECORD_BYTES = 4 * 2**30
 
 
-def _check_record_size(sc: Scenario, n_steps: int) -> None:
+def _check_record_size(sc: Scenario, n_steps: int, n_vars: int) -> None:
     """Refuse a run whose record would not fit: (samples x recorded variables) doubles."""
-    n_vars = len({r for role in sc.pantographs for r in (role.force, role.position, role.height, role.uplift) if r}
-                 | {c.source for c in sc.connections} | set(sc.record))
     samples = n_steps // sc.run.record_every + 1
     size = 8 * samples * (n_vars + 1)  # and the time
     if size > MAX_RECORD_BYTES:

@@ -103,6 +103,10 @@ class RunSettings:
     max_iterations: int = 20
     relaxation: float = 1.0
     record_every: int = 1
+    force_limit: float = 1e5  # [N]: a contact force beyond this ends the run as diverged
+    height_limit: float = 100.0  # [m]: a contact-wire height (or uplift) beyond this likewise
+    call_timeout: float = 600.0  # [s]: the FMU calls of one communication step at most
+    setup_timeout: float = 3600.0  # [s]: the FMUs' set-up (instantiation to initialisation) at most
 
 
 @dataclass(frozen=True)
@@ -211,6 +215,23 @@ class Scenario:
         self.couplings(paths)
         return paths
 
+    def warnings(self, paths: dict[str, Path]) -> list[str]:
+        """What is legal but probably not meant, for a validated scenario: an output fed back
+        to an input of its own instance, an instance none of whose inputs is connected."""
+        out = []
+        for c in self.connections:
+            (si, sv), (ti, tv) = c.split()
+            if si == ti:
+                out.append(f"connection {c.source} -> {c.target} feeds an output of '{si}' back to its own "
+                           "input")
+        targets = {c.target for c in self.connections}
+        for inst in self.instances:
+            inputs = sorted(n for n, v in model_info(paths[inst.name])[2].items() if v.causality == "input")
+            if inputs and not any(f"{inst.name}.{n}" in targets for n in inputs):
+                out.append(f"instance '{inst.name}': none of its inputs {inputs} is connected: they keep "
+                           "their start values")
+        return out
+
     def couplings(self, paths: dict[str, Path]) -> list[Coupling]:
         """What every connection carries (units converted, transformation applied), in the
         order of ``connections``; refuses units that cannot be converted."""
@@ -269,9 +290,17 @@ def _check_run(r: RunSettings) -> RunSettings:
         bad("relaxation", r.relaxation, "in (0, 1.5]")
     if not (isinstance(r.record_every, int) and not isinstance(r.record_every, bool) and r.record_every >= 1):
         bad("record_every", r.record_every, "an integer >= 1")
+    for key, unit in (("force_limit", "N"), ("height_limit", "m")):
+        if not (_number(getattr(r, key)) and getattr(r, key) > 0):
+            bad(key, getattr(r, key), f"a number > 0 {unit}")
+    for key in ("call_timeout", "setup_timeout"):
+        if not (_number(getattr(r, key)) and 0.01 <= getattr(r, key) <= MAX_STOP_TIME):
+            bad(key, getattr(r, key), f"in [0.01, {MAX_STOP_TIME:g}] s")
     if not (isinstance(r.order, (list, tuple)) and all(isinstance(o, str) for o in r.order)):
         bad("order", r.order, "a list of instance names")
-    return replace(r, stop_time=float(r.stop_time), step=float(r.step), order=tuple(r.order))
+    return replace(r, stop_time=float(r.stop_time), step=float(r.step), order=tuple(r.order),
+                   force_limit=float(r.force_limit), height_limit=float(r.height_limit),
+                   call_timeout=float(r.call_timeout), setup_timeout=float(r.setup_timeout))
 
 
 def _connection(c, where: str) -> Connection:

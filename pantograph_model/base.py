@@ -51,6 +51,15 @@ def require_nonnegative(name: str, value: float) -> float:
     return value
 
 
+def require_in_range(name: str, value: float, low: float, high: float, unit: str = "") -> float:
+    """``value`` as a float if finite and in [low, high], else :class:`ParameterError`."""
+    value = require_finite(name, value)
+    if not low <= value <= high:
+        u = f" {unit}" if unit else ""
+        raise ParameterError(f"parameter '{name}' must be in [{low:g}, {high:g}]{u} (got {value:g})")
+    return value
+
+
 def require(name: str, value: float, *, positive: bool) -> float:
     """:func:`require_positive` (``positive``) or :func:`require_nonnegative`."""
     return require_positive(name, value) if positive else require_nonnegative(name, value)

@@ -4,9 +4,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .base import ParameterError, read_toml, require
+from .base import ParameterError, read_toml, require, require_in_range
 
-__all__ = ["PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT"]
+__all__ = ["PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT", "MAX_STATIC_UPLIFT"]
+
+#: The largest static uplift a pantograph may be given [N]: tens of times the 70-120 N of
+#: EN 50367, so that no real pantograph is refused; a negative one would pull the wire down.
+MAX_STATIC_UPLIFT = 10_000.0
 
 
 @dataclass(frozen=True)
@@ -41,18 +45,16 @@ class PantographParameters:
                     f"parameter '{attr}' must have one value per mass ({n}), "
                     f"got {len(getattr(self, attr))}"
                 )
-        for i in range(n):
-            require(f"m[{i}]", self.m[i], positive=True)
-            require(f"c[{i}]", self.c[i], positive=False)
-            require(f"k[{i}]", self.k[i], positive=False)
+        for i in range(n):  # numbered from 1 (the head), as the masses of the paper and the FMUs
+            require(f"m[{i + 1}]", self.m[i], positive=True)
+            require(f"c[{i + 1}]", self.c[i], positive=False)
+            require(f"k[{i + 1}]", self.k[i], positive=False)
         require("k_h", self.k_h, positive=True)
         try:
             F = float(self.F_static)
         except (TypeError, ValueError):
             raise ParameterError(f"parameter 'F_static' must be a number (got {self.F_static!r})") from None
-        if F != F or abs(F) == float("inf"):
-            raise ParameterError(f"parameter 'F_static' must be finite (got {F})")
-        object.__setattr__(self, "F_static", F)
+        object.__setattr__(self, "F_static", require_in_range("F_static", F, 0.0, MAX_STATIC_UPLIFT, "N"))
 
     @property
     def n_masses(self) -> int:

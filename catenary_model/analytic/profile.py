@@ -11,6 +11,7 @@ of a step (rounded positions); the Fourier sums use the actual positions.
 """
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +21,8 @@ import numpy as np
 from pantograph_model.base import ParameterError, require_positive
 
 __all__ = ["ProfileError", "HeightProfile", "read_profile", "write_profile", "harmonic_profile",
-           "parse_harmonic", "parse_harmonics", "MAX_HARMONIC", "DEFAULT_SPAN_LENGTH"]
+           "parse_harmonic", "parse_harmonics", "MAX_HARMONIC", "MAX_PROFILE_SAMPLES", "MAX_PROFILE_BYTES",
+           "MAX_AMPLITUDE", "MAX_MEAN_HEIGHT", "DEFAULT_SPAN_LENGTH"]
 
 
 class ProfileError(ParameterError):
@@ -29,6 +31,20 @@ class ProfileError(ParameterError):
 
 #: Highest harmonic number a height profile may be given with.
 MAX_HARMONIC = 20_000
+
+#: Most samples a height profile may have over one span: 1 mm spacing over a 65 m span, and
+#: every harmonic up to MAX_HARMONIC resolved.
+MAX_PROFILE_SAMPLES = 65_536
+
+#: Largest profile file read [bytes]: MAX_PROFILE_SAMPLES lines of two numbers with room for
+#: comments and long number formats.
+MAX_PROFILE_BYTES = 16 * 2**20
+
+#: Largest distance of a height from the profile's mean [m] (and largest harmonic amplitude).
+MAX_AMPLITUDE = 1.0
+
+#: Largest mean contact-wire height [m] (in magnitude).
+MAX_MEAN_HEIGHT = 100.0
 
 #: Span [m] of a profile given as harmonics when none is named (the seed line's).
 DEFAULT_SPAN_LENGTH = 65.0
@@ -63,8 +79,18 @@ class HeightProfile:
                                f"(got {x.shape} and {z.shape})")
         if x.size < 4:
             raise ProfileError(f"height profile: needs at least 4 samples over the span (got {x.size})")
+        if x.size > MAX_PROFILE_SAMPLES:
+            raise ProfileError(f"height profile: at most {MAX_PROFILE_SAMPLES} samples over the span "
+                               f"(got {x.size})")
         if not (np.all(np.isfinite(x)) and np.all(np.isfinite(z))):
             raise ProfileError("height profile: samples must be finite numbers")
+        mean, dev = float(z.mean()), float(np.max(np.abs(z - z.mean())))
+        if not abs(mean) <= MAX_MEAN_HEIGHT:
+            raise ProfileError(f"height profile: the mean height must be within {MAX_MEAN_HEIGHT:g} m of 0 "
+                               f"(got {mean:g} m)")
+        if not dev <= MAX_AMPLITUDE:
+            raise ProfileError(f"height profile: every height must be within {MAX_AMPLITUDE:g} m of the mean "
+                               f"{mean:g} m (got one {dev:g} m from it)")
         dx = self.span_length / x.size
         expected = x[0] + dx * np.arange(x.size)
         if np.max(np.abs(x - expected)) > 1e-2 * dx:
@@ -93,7 +119,22 @@ class HeightProfile:
             raise ProfileError(f"parameter 'n_max' must be in 1..{n_top} for {N} samples (got {n_max})")
         n = np.arange(1, n_max + 1)
         kn = 2.0 * np.pi * n / self.span_length
-        Zn = (2.0 / N) * np.exp(-1j * np.outer(kn, self.x)) @ self.z
+        # Eq. 26 at the actual positions x_j = u_j + d_j (u_j uniform, |d_j| <= 1 % of a step):
+        # exp(-i k d) = sum_m (-i k d)^m / m!, so Z_n is a short sum of DFTs of z d^m - exact
+        # to round-off in O(N log N) time and memory.
+        u = self.x[0] + self.span_length * np.arange(N) / N
+        d = self.x - u
+        kd = float(kn[-1] * np.max(np.abs(d)))
+        term, Zn, m = self.z.astype(complex), np.zeros(n_max, dtype=complex), 0
+        coeff = np.ones(n_max, dtype=complex)
+        while True:
+            Zn += coeff * np.fft.fft(term)[1 : n_max + 1]
+            m += 1
+            if kd ** m / math.factorial(m) < 1e-17 or m > 40:
+                break
+            term = term * d
+            coeff = coeff * (-1j * kn) / m
+        Zn *= (2.0 / N) * np.exp(-1j * kn * self.x[0])
         return n, kn, Zn
 
     def resample(self, n_points: int):
@@ -146,8 +187,9 @@ def parse_harmonic(text: str) -> tuple[int, complex]:
         raise ProfileError(f"must be N:AMPLITUDE_MM[:PHASE_DEG], e.g. 7:3.5:90 (got {text!r})") from None
     if not 1 <= n <= MAX_HARMONIC:
         raise ProfileError(f"number must be in 1..{MAX_HARMONIC} (got {n})")
-    if not (np.isfinite(amp) and abs(amp) <= 1.0 and np.isfinite(ph)):
-        raise ProfileError(f"amplitude must be finite and at most 1000 mm, phase finite (got {text!r})")
+    if not (np.isfinite(amp) and abs(amp) <= MAX_AMPLITUDE and np.isfinite(ph)):
+        raise ProfileError(f"amplitude must be finite and at most {1e3 * MAX_AMPLITUDE:g} mm, phase finite "
+                           f"(got {text!r})")
     return n, amp * np.exp(1j * ph)
 
 
@@ -166,6 +208,10 @@ def read_profile(path: str | Path, span_length: float | None = None) -> HeightPr
     """Read a height profile file (format in the module docstring)."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_PROFILE_BYTES:
+            raise ProfileError(f"height profile '{path}' is {size / 2**20:.1f} MiB: at most "
+                               f"{MAX_PROFILE_BYTES / 2**20:g} MiB ({MAX_PROFILE_SAMPLES} samples) are read")
         text = path.read_text()
     except FileNotFoundError:
         raise ProfileError(f"height profile '{path}' does not exist") from None

@@ -17,13 +17,17 @@ from functools import lru_cache
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_nonnegative
+from pantograph_model.base import ParameterError, require_in_range, require_nonnegative
 
 from ..analytic.parameters import ASM2Parameters, critical_speed
 from ..analytic.receptance import receptances
 from .vectfit import RationalModel, vector_fit
 
-__all__ = ["ReceptanceFit", "fit_receptance", "clear_fit_cache", "resonance_frequency_hz"]
+__all__ = ["ReceptanceFit", "fit_receptance", "clear_fit_cache", "resonance_frequency_hz", "FIT_TOLERANCE_RANGE"]
+
+#: The target errors a fit may be asked for: below 1e-6 no fit of up to 40 pole pairs gets
+#: closer (the best one is returned anyway), above 10 % the receptance would be another one.
+FIT_TOLERANCE_RANGE = (1e-6, 0.1)
 
 _FLOOR = 1e-2  # errors are relative to max(|H|, _FLOOR |H11|): couplings below 1 % of H11 count absolutely
 _MIN_DELAY = 0.02  # [s] a delay is 0 or at least this (>= 2 communication steps up to 10 ms)
@@ -154,6 +158,7 @@ def fit_receptance(params: ASM2Parameters, v: float, which: str = "11", L: float
         raise TypeError("fit_receptance needs ASM2Parameters")
     require_nonnegative("v", v)
     require_nonnegative("L", L)
+    require_in_range("fit_tolerance", tol, *FIT_TOLERANCE_RANGE)
     if resonance_frequency_hz(params, v) is None:
         raise ParameterError(f"parameter 'v' must be below the wave speed sqrt(T/mu) = "
                              f"{critical_speed(params):.1f} m/s for the ASM2 realisation (got {v:g})")

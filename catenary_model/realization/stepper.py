@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_positive
+from pantograph_model.base import ParameterError, require_in_range, require_positive
+from pantograph_model.parameters import MAX_STATIC_UPLIFT
 from pantograph_model.stepping import TimeStepper
 
 from ..analytic.parameters import ASM2Parameters
@@ -159,8 +160,8 @@ class ASM2Realization(TimeStepper):
         self._out = np.concatenate(out)
         self._tau = np.concatenate(tau)
         Fm = np.zeros(self.n) + np.asarray(mean_forces, dtype=float)[: self.n]
-        if not np.all(np.isfinite(Fm)):
-            raise ParameterError(f"parameter 'mean_forces' must be finite (got {Fm.tolist()})")
+        for F in Fm:  # the pantographs' mean forces: the pantographs' own range
+            require_in_range("F_mean", F, 0.0, MAX_STATIC_UPLIFT, "N")
         self._Fm = Fm
         # steady state under constant inputs: x = -u / a, the whole history equal to u
         self.x = -Fm[self._inp] / self._a

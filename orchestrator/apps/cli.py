@@ -55,6 +55,9 @@ def _system_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", metavar="INSTANCE.PARAM=VALUE", help="override a parameter (repeatable)")
     p.add_argument("--step", type=float, default=None, help="communication step [s]")
     p.add_argument("--stop-time", type=float, default=None, help="simulated time [s]")
+    p.add_argument("--call-timeout", type=float, default=None, metavar="S",
+                   help="the longest the FMU calls of one step (or of the set-up) may take [s] "
+                        "(default: the scenario's, else 600)")
     p.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
 
 

@@ -1,6 +1,7 @@
 """``pcosim demo``, ``pcosim run`` and ``pcosim build``: co-simulation of scenarios."""
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
@@ -9,7 +10,6 @@ from pantograph_model.base import InputError
 from ..build import REPO_ROOT, build_fmus, resolve_fmus
 from ..run import run_scenario
 from ..ssp import export_ssp, load_system
-from .common import out_dir
 
 __all__ = ["cmd_demo", "cmd_run", "cmd_build", "cmd_export", "parse_set", "DEMO_SCENARIO"]
 
@@ -44,12 +44,12 @@ def cmd_build(a) -> int:
 
 
 def _with_options(sc, a):
-    """The scenario with the command line's --set, --algorithm, --step and --stop-time."""
+    """The scenario with the command line's --set, --algorithm, --step, --stop-time and
+    --call-timeout."""
     if getattr(a, "set", None):
         sc = sc.with_parameters(parse_set(a.set))
-    changes = {k: v for k, v in (("algorithm", getattr(a, "algorithm", None)),
-                                 ("step", getattr(a, "step", None)),
-                                 ("stop_time", getattr(a, "stop_time", None))) if v is not None}
+    changes = {k: getattr(a, k, None) for k in ("algorithm", "step", "stop_time", "call_timeout")}
+    changes = {k: v for k, v in changes.items() if v is not None}
     return sc.with_run(**changes) if changes else sc
 
 
@@ -76,7 +76,13 @@ def run_and_report(scenario_path, a, out: Path) -> int:
                       f"{wc['one_more_span_at_start_pct']:+.2f} % (start), {wc['one_more_span_at_end_pct']:+.2f} % "
                       f"(end), {wc['one_more_span_at_both_pct']:+.2f} % (both)"
                       + ("" if wc["under_1_pct"] else "  -- over 1 %: lengthen the line or shorten the window"))
+    for w in s["warnings"]:
+        print(f"pcosim: warning: {w}", file=sys.stderr)
     print(f"  wrote {', '.join(s.get('files', []))} to {out}")
+    if res.late_signal:
+        print(f"pcosim: {signal.Signals(res.late_signal).name} arrived while the files were written: they were "
+              "finished first", file=sys.stderr)
+        return 128 + int(res.late_signal)
     if res.outcome.status == "failed":
         print(f"pcosim: error: {res.outcome.message} (recorded data kept)", file=sys.stderr)
         return 1
@@ -88,12 +94,12 @@ def run_and_report(scenario_path, a, out: Path) -> int:
 
 def cmd_run(a) -> int:
     """``pcosim run``."""
-    return run_and_report(a.scenario, a, out_dir(a.out))
+    return run_and_report(a.scenario, a, Path(a.out))
 
 
 def cmd_demo(a) -> int:
     """``pcosim demo``: the main job on the shipped defaults."""
-    return run_and_report(DEMO_SCENARIO, a, out_dir(a.out))
+    return run_and_report(DEMO_SCENARIO, a, Path(a.out))
 
 
 def cmd_export(a) -> int:

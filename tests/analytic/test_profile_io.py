@@ -71,3 +71,55 @@ def test_malformed_files(tmp_path, text, match):
 def test_missing_file(tmp_path):
     with pytest.raises(cm.ProfileError, match="does not exist"):
         cm.read_profile(tmp_path / "nope.txt")
+
+
+def _direct_harmonics(prof: cm.HeightProfile) -> np.ndarray:
+    """Eq. 26 summed directly at the actual positions (O(N^2)): the reference."""
+    N = prof.z.size
+    kn = 2 * np.pi * np.arange(1, (N - 1) // 2 + 1) / prof.span_length
+    return (2.0 / N) * np.exp(-1j * np.outer(kn, prof.x)) @ prof.z
+
+
+@pytest.mark.parametrize("jitter", [0.0, 1e-4, 9e-3])
+def test_harmonics_match_the_direct_sum(jitter):
+    """Uniform positions and positions moved by up to 0.9 % of a step (random): the DFT-based
+    series equals the direct sum to round-off, for every harmonic up to Nyquist."""
+    rng = np.random.default_rng(7)
+    N, span = 301, 65.0
+    x = span * np.arange(N) / N + jitter * (span / N) * np.r_[0.0, rng.uniform(-1, 1, N - 1)]
+    z = 1e-3 * rng.standard_normal(N)
+    prof = cm.HeightProfile(x, z, span)
+    Z = prof.harmonics()[2]
+    ref = _direct_harmonics(prof)
+    # the reference's own round-off: phases k x up to pi N are rounded to eps pi N (3e-13 here)
+    assert np.max(np.abs(Z - ref)) <= 10 * np.finfo(float).eps * np.pi * N * np.max(np.abs(ref))
+
+
+def test_largest_profile_is_fast_and_bounded():
+    """MAX_PROFILE_SAMPLES samples: all harmonics in well under the memory of the direct sum
+    (which would need N^2/2 complex numbers, 34 GB)."""
+    N = cm.analytic.profile.MAX_PROFILE_SAMPLES
+    prof = cm.harmonic_profile(65.0, {7: 3e-3}, mean=5.3, samples=N)
+    Z = prof.harmonics()[2]
+    assert Z.size == (N - 1) // 2 and abs(Z[6] - 3e-3) < 1e-15
+
+
+@pytest.mark.parametrize("z,match", [
+    (lambda n: np.full(n, 5.3) + np.r_[2.0, np.zeros(n - 1)], "within 1 m of the mean"),
+    (lambda n: np.full(n, 5.3) + np.r_[1e300, np.zeros(n - 1)], "mean height must be within 100 m of 0"),
+    (lambda n: np.full(n, 500.0), "mean height must be within 100 m of 0"),
+])
+def test_absurd_heights_are_refused(z, match):
+    x = 65.0 * np.arange(8) / 8
+    with pytest.raises(cm.ProfileError, match=match):
+        cm.HeightProfile(x, z(8), 65.0)
+
+
+def test_too_many_samples_are_refused(tmp_path):
+    n = cm.analytic.profile.MAX_PROFILE_SAMPLES + 1
+    with pytest.raises(cm.ProfileError, match=f"at most {n - 1} samples over the span"):
+        cm.HeightProfile(65.0 * np.arange(n) / n, np.full(n, 5.3), 65.0)
+    big = tmp_path / "big.txt"
+    big.write_bytes(b"# padding\n" * (cm.analytic.profile.MAX_PROFILE_BYTES // 10 + 1))
+    with pytest.raises(cm.ProfileError, match=r"is 16.0 MiB: at most 16 MiB \(65536 samples\) are read"):
+        cm.read_profile(big)

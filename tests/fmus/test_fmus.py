@@ -120,7 +120,7 @@ def test_state_save_restore_exact(fmu_dir, name, params, inp, outs):
     ("CatenaryASM2", "n_pantographs", 3, "'n_pantographs' must be 1 or 2 (got 3)"),
     ("CatenaryASM2", "z0_harmonics", "7-3", "'z0_harmonics' must be"),
     ("CatenaryASM2", "z0_file", "/no/such/profile.txt", "does not exist"),
-    ("Pantograph3Mass", "m[2]", 0.0, "parameter 'm[1]' must be > 0 (got 0)"),
+    ("Pantograph3Mass", "m[2]", 0.0, "parameter 'm[2]' must be > 0 (got 0)"),
     ("CatenaryASM2", "x_start", float("nan"), "parameter 'x_start' must be a finite number (got nan)"),
     ("CatenaryASM2", "F_mean", float("inf"), "parameter 'F_mean' must be a finite number (got inf)"),
     ("CatenaryFE", "x_start", float("nan"), "parameter 'x_start' must be a finite number (got nan)"),

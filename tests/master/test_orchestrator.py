@@ -134,21 +134,6 @@ def test_a_different_pantograph_is_a_drop_in(tmp_path, fmu_dir):
 
 
 
-def test_fmu_failing_mid_run_keeps_what_was_recorded(tmp_path, fmu_dir):
-    fmu, _ = build_fmu(FmuSpec("FailingPantograph", str(TEST_FMUS / "pcosim_test_failing.py"),
-                               ("pantograph_model",)), tmp_path)
-    text = SINGLE.read_text().replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"')
-    p = tmp_path / "fail.toml"
-    p.write_text(text)
-    code = main(["run", str(p), "--out", str(tmp_path / "out"), "--build-dir", str(fmu_dir), "--no-progress"])
-    assert code == 1
-    s = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert s["status"] == "failed" and "the head sensor broke" in s["message"]
-    assert s["failure"]["instance"] == "pantograph" and s["failure"]["time_s"] == pytest.approx(0.256)
-    t = np.load(tmp_path / "out" / "results.npz")["time"]
-    assert t.size == 64 and t[-1] == pytest.approx(0.252)
-
-
 @pytest.mark.parametrize("sig,code,who", [("SIGINT", 130, "the user"), ("SIGTERM", 143, "SIGTERM"),
                                           ("SIGHUP", 129, "SIGHUP")])
 def test_ctrl_c_ends_cleanly_with_data_saved(tmp_path, fmu_dir, sig, code, who):

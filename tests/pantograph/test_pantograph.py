@@ -61,9 +61,9 @@ def test_static_displacement_balances_forces():
 
 
 @pytest.mark.parametrize("kwargs,match", [
-    (dict(m=(6.6, -1.0, 5.8)), r"'m\[1\]' must be > 0 \(got -1\)"),
+    (dict(m=(6.6, -1.0, 5.8)), r"'m\[2\]' must be > 0 \(got -1\)"),
     (dict(k=(7000.0, 14100.0)), "'k' must have one value per mass"),
-    (dict(c=(0.0, -2.0, 70.0)), r"'c\[1\]' must be >= 0"),
+    (dict(c=(0.0, -2.0, 70.0)), r"'c\[2\]' must be >= 0"),
     (dict(k_h=0.0), "'k_h' must be > 0"),
     (dict(m=()), "at least one mass"),
 ])

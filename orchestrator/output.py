@@ -1,0 +1,106 @@
+"""An output folder written whole or not at all, by one run at a time.
+
+:class:`OutputFolder` creates the folder (and its parents) when it is entered, locks it
+against a second run (``flock`` on the folder itself, released when the process ends however
+it ends), and writes every file under a temporary name first: only when all of them are
+written are they renamed to their names, the last one given (the summary) last. A failure
+while writing (a full disk, a read-only folder, a file size limit) removes the temporary
+files and leaves the folder as it was, with an :class:`OutputError` naming the file and the
+cause. A folder that the run created and left empty is removed again.
+"""
+from __future__ import annotations
+
+import errno
+import fcntl
+import os
+from pathlib import Path
+from typing import Callable
+
+from pantograph_model.base import InputError
+
+__all__ = ["OutputError", "OutputFolder"]
+
+
+class OutputError(InputError):
+    """The output folder cannot be used or a file in it cannot be written (the message names it)."""
+
+
+class OutputFolder:
+    """``with OutputFolder(path, "--out") as out: out.add(name, writer); out.commit()``.
+
+    ``writer(path)`` writes one file at the temporary ``path`` it is given; ``commit`` renames
+    the written files in the order they were added."""
+
+    def __init__(self, path: str | Path, what: str = "--out"):
+        self.path = Path(path)
+        self.what = what
+        self._fd: int | None = None
+        self._created = False
+        self._pending: list[tuple[Path, Path]] = []  # (temporary, final)
+
+    def __enter__(self) -> "OutputFolder":
+        p = self.path
+        if p.exists() and not p.is_dir():
+            raise OutputError(f"{self.what} '{p}' exists and is not a folder")
+        self._created = not p.exists()
+        try:
+            p.mkdir(parents=True, exist_ok=True)
+            self._fd = os.open(p, os.O_RDONLY | os.O_DIRECTORY)
+        except OSError as exc:
+            raise OutputError(f"{self.what} '{p}' cannot be created: {exc.strerror}") from None
+        try:
+            fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            os.close(self._fd)
+            self._fd = None
+            if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise OutputError(f"{self.what} '{p}' is in use by another pcosim run: wait for it to end "
+                                  "or give another folder") from None
+            raise OutputError(f"{self.what} '{p}' cannot be locked: {exc.strerror}") from None
+        if not os.access(p, os.W_OK):
+            self._release()
+            raise OutputError(f"{self.what} '{p}' is not writable")
+        return self
+
+    def add(self, name: str, writer: Callable[[Path], object]) -> None:
+        """Write ``name`` through ``writer`` at a temporary name in the folder."""
+        final = self.path / name
+        tmp = self.path / f".{name}.partial-{os.getpid()}"
+        self._pending.append((tmp, final))
+        try:
+            writer(tmp)
+        except OSError as exc:
+            self.discard()
+            raise OutputError(f"cannot write '{final}': {exc.strerror or exc}") from None
+
+    def commit(self) -> list[str]:
+        """Give the written files their names; returns the names in order."""
+        names = []
+        for tmp, final in self._pending:
+            os.replace(tmp, final)
+            names.append(final.name)
+        self._pending = []
+        return names
+
+    def discard(self) -> None:
+        """Remove the files written but not committed."""
+        for tmp, _ in self._pending:
+            try:
+                tmp.unlink()
+            except FileNotFoundError:
+                pass
+        self._pending = []
+
+    def _release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor releases the lock
+            self._fd = None
+
+    def __exit__(self, *exc) -> None:
+        self.discard()
+        if self._created:
+            try:
+                self.path.rmdir()  # only succeeds when nothing was written
+            except OSError:
+                pass
+        self._release()
