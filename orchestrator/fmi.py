@@ -109,7 +109,9 @@ def _extracted(path: str, mtime: float) -> tuple:
     try:
         md = read_model_description(path)
     except Exception as exc:  # fmpy raises many kinds for a file that is not an FMU
-        raise InputError(f"FMU file '{path}' cannot be read: {exc}".splitlines()[0]) from exc
+        problems = getattr(exc, "problems", None)  # fmpy's ValidationError lists them
+        why = f"its modelDescription.xml is not valid: {problems[0]}" if problems else str(exc)
+        raise InputError(f"FMU file '{path}' cannot be read: {why}".splitlines()[0]) from exc
     if md.coSimulation is None:
         raise InputError(f"'{path}' is not a co-simulation FMU")
     variables = {}
@@ -160,8 +162,13 @@ class FmuInstance:
                 f"the FMU '{self.path.name}' can be instantiated only once per process "
                 "(canBeInstantiatedOnlyOncePerProcess = true) and has been already: run it in a "
                 "process of its own, or give each instance its own copy of the file"])
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
-                             modelIdentifier=cs.modelIdentifier, instanceName=name)
+        try:
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip,
+                                 modelIdentifier=cs.modelIdentifier, instanceName=name)
+        except Exception as exc:  # fmpy raises a bare Exception for a missing or unloadable library
+            raise FmuRefusedError(name, "instantiate", [
+                f"the FMU '{self.path.name}' could not be instantiated: its binary for this platform "
+                f"cannot be loaded ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"]) from None
         try:
             self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
         except Exception:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
@@ -191,6 +198,10 @@ class FmuInstance:
                 if "py exception" not in text.lower() and text.strip() != "unknown error":
                     out.append(text)
         return out
+
+    def warnings(self) -> list[str]:
+        """Logged messages of status warning, without the status tag."""
+        return [m.split("] ", 1)[1] for m in self.messages if m.startswith("[warning]")]
 
     def _call(self, what, fn, *args, error: type[FmuError] = FmuError, **kwargs):
         try:

@@ -18,11 +18,24 @@ from typing import Callable
 
 from pantograph_model.base import InputError
 
-__all__ = ["OutputError", "OutputFolder"]
+__all__ = ["OutputError", "OutputFolder", "make_folder"]
 
 
 class OutputError(InputError):
     """The output folder cannot be used or a file in it cannot be written (the message names it)."""
+
+
+def make_folder(path: Path, what: str) -> None:
+    """Create the folder ``path`` and its parents; ``what`` names it in the error (e.g. "--out")."""
+    for parent in (path, *path.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputError(f"{what} '{path}' cannot be created: '{parent}' is a file")
+            break
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{what} '{path}' cannot be created: {exc.strerror or exc}") from None
 
 
 class OutputFolder:
@@ -43,11 +56,11 @@ class OutputFolder:
         if p.exists() and not p.is_dir():
             raise OutputError(f"{self.what} '{p}' exists and is not a folder")
         self._created = not p.exists()
+        make_folder(p, self.what)
         try:
-            p.mkdir(parents=True, exist_ok=True)
             self._fd = os.open(p, os.O_RDONLY | os.O_DIRECTORY)
         except OSError as exc:
-            raise OutputError(f"{self.what} '{p}' cannot be created: {exc.strerror}") from None
+            raise OutputError(f"{self.what} '{p}' cannot be opened: {exc.strerror}") from None
         try:
             fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:

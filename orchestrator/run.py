@@ -85,6 +85,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
                 except FmuCallTimeout as exc:
                     raise ScenarioError(str(exc)) from None
                 watchdog.disarm()
+                run.warnings += [f"instance '{n}': {w}" for n, i in exe.instances.items() for w in i.warnings()]
                 if interrupts.requested:
                     raise KeyboardInterrupt("during the set-up of the FMUs, before the first step: nothing was run")
                 rec = Recorder(exe, recorded, n_steps, sc.run.record_every)

@@ -217,7 +217,8 @@ class Scenario:
 
     def warnings(self, paths: dict[str, Path]) -> list[str]:
         """What is legal but probably not meant, for a validated scenario: an output fed back
-        to an input of its own instance, an instance none of whose inputs is connected."""
+        to an input of its own instance, an instance none of whose inputs is connected. (The
+        FMUs' own warnings, logged while they are set up, are added by the run.)"""
         out = []
         for c in self.connections:
             (si, sv), (ti, tv) = c.split()

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import os
 import shutil
 import tempfile
 import zipfile
@@ -25,6 +26,7 @@ from xml.etree import ElementTree as ET
 from pantograph_model.base import InputError
 
 from .fmi import model_info, unit_definitions
+from .output import make_folder
 from .scenario import Scenario, ScenarioError, load_scenario, parse_scenario
 
 __all__ = ["export_ssp", "load_ssp", "load_system", "ANNOTATION", "PCOSIM_NS", "SSD_NS", "SSC_NS", "SSV_NS"]
@@ -140,14 +142,21 @@ def export_ssp(scenario: Scenario, paths: dict[str, Path], out: str | Path) -> P
     ann = ET.SubElement(ET.SubElement(root, _q(SSD_NS, "Annotations")), _q(SSC_NS, "Annotation"),
                         {"type": ANNOTATION})
     ET.SubElement(ann, _q(PCOSIM_NS, "Scenario")).text = json.dumps(_annotation(scenario))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", _pretty(root))
-        for name, content in files.items():
-            if isinstance(content, Path):
-                z.write(content, name)
-            else:
-                z.writestr(name, content)
+    tmp = out.parent / f".{out.name}.partial-{os.getpid()}"  # written whole, then renamed
+    make_folder(out.parent, "the folder of --out")
+    try:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", _pretty(root))
+            for name, content in files.items():
+                if isinstance(content, Path):
+                    z.write(content, name)
+                else:
+                    z.writestr(name, content)
+        os.replace(tmp, out)
+    except OSError as exc:
+        if tmp.parent.is_dir():
+            tmp.unlink(missing_ok=True)
+        raise InputError(f"--out '{out}' cannot be written: {exc.strerror or exc}") from None
     return out
 
 

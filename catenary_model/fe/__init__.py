@@ -1,6 +1,7 @@
 """The finite-element catenary.
 
-- :mod:`.design` -- catenary designs: typed SI data loaded from TOML (presets in ``designs/``);
+- :mod:`.design` -- catenary designs: typed SI data loaded from TOML (presets in ``designs/``),
+  and the size limits of the model (:data:`MAX_SPANS`, :data:`MAX_DOFS`);
 - :mod:`.elements` -- the Hermite beam element (shape functions, matrices) and the mesh;
 - :mod:`.statics` -- the static initial configuration under gravity (dropper lengths, z0);
 - :mod:`.assembly` -- K and M about it, and the static vertical stiffness k_z;
@@ -10,8 +11,9 @@
 - :mod:`.monolithic` -- the catenary and lumped pantographs in one implicit system.
 """
 from .assembly import FEModel, assemble, span_nodes, span_stiffness, vertical_stiffness
-from .design import DESIGN_DIR, PRESETS, CatenaryDesign, DesignError, design_from_dict, load_design
-from .dynamics import ContactLaw, FEDynamics
+from .design import (DESIGN_DIR, MAX_DOFS, MAX_SPANS, PRESETS, CatenaryDesign, DesignError, check_size,
+                     design_from_dict, estimated_dofs, load_design)
+from .dynamics import RECOMMENDED_SPEED_RATIO, ContactLaw, FEDynamics, check_speed, speed_ratio
 from .hht import HHT_PAPER
 from .elements import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, check_mesh_size
 from .harmonic import contact_field, dominant_wavelength, harmonic_response, windowed_dft
@@ -19,8 +21,10 @@ from .monolithic import FEMonolithic
 from .statics import InitialConfiguration, initial_configuration
 
 __all__ = ["CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR",
+           "MAX_SPANS", "MAX_DOFS", "estimated_dofs", "check_size",
            "DEFAULT_MESH_SIZE", "MESH_SIZE_RANGE", "check_mesh_size",
            "InitialConfiguration", "initial_configuration", "FEModel", "assemble", "vertical_stiffness",
            "span_nodes", "span_stiffness",
            "harmonic_response", "contact_field", "windowed_dft", "dominant_wavelength",
-           "HHT_PAPER", "ContactLaw", "FEDynamics", "FEMonolithic"]
+           "HHT_PAPER", "ContactLaw", "FEDynamics", "FEMonolithic", "check_speed", "speed_ratio",
+           "RECOMMENDED_SPEED_RATIO"]

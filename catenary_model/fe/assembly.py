@@ -6,7 +6,8 @@ and what carries them (messenger or stitch wire; tension-only in the dynamics), 
 as a mass (and a spring) at the contact wire over every support, clamp masses lumped,
 messenger and stitch wires fixed at the supports (or the messenger on a vertical spring
 there, the cantilever's flexibility, carrying the stitch wire's middle), wires anchored at
-the first and last supports. Stiffness and mass are assembled as COO triplets then converted once to CSR.
+the first and last supports. Stiffness and mass are assembled as COO triplets of all elements
+of a kind at once (their matrices broadcast over the element lengths), converted once to CSR.
 """
 from __future__ import annotations
 
@@ -16,9 +17,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .design import CatenaryDesign, DesignError
-from .elements import DEFAULT_MESH_SIZE, beam_mass, beam_stiffness, line_mesh
-from .statics import InitialConfiguration, initial_configuration, stitch_spans
+from .design import CatenaryDesign, DesignError, check_size
+from .elements import (DEFAULT_MESH_SIZE, beam_mass, beam_stiffness, element_triplets, line_mesh, mesh_lines,
+                       node_index)
+from .statics import InitialConfiguration, initial_configuration, stitch_wires
 
 __all__ = ["FEModel", "assemble", "vertical_stiffness", "span_nodes", "span_stiffness"]
 
@@ -43,11 +45,18 @@ class FEModel:
         return self.K.shape[0]
 
 
+_INDEX = np.int32  # dof indices in the triplets: the size limits keep them far below 2^31
+_BAR = np.array([[1.0, -1.0], [-1.0, 1.0]])  # a spring between two dofs, per unit stiffness
+_AVG_MASS = np.array([[5.0, 1.0], [1.0, 5.0]])  # the averaged 2-node mass, per m l / 12
+
+
 class _Builder:
+    """The dofs, the COO triplets of K and M and the fixed dofs of a model being built."""
+
     def __init__(self):
         self.n = 0
         self.rows, self.cols, self.kv, self.mv = [], [], [], []
-        self.fixed: set[int] = set()
+        self.fixed: list[np.ndarray] = []
         self.x_of: list[np.ndarray] = []
 
     def new(self, k: int, x=None) -> np.ndarray:
@@ -56,16 +65,23 @@ class _Builder:
         self.x_of.append(np.zeros(k) if x is None else np.asarray(x, dtype=float))
         return out
 
-    def add(self, dofs, k=None, m=None):
-        dofs = np.asarray(dofs)
-        nd = dofs.size
-        self.rows.append(np.repeat(dofs, nd))
-        self.cols.append(np.tile(dofs, nd))
-        self.kv.append(np.zeros(nd * nd) if k is None else np.asarray(k, float).ravel())
-        self.mv.append(np.zeros(nd * nd) if m is None else np.asarray(m, float).ravel())
+    def fix(self, dofs) -> None:
+        self.fixed.append(np.asarray(dofs, dtype=np.int64).ravel())
 
-    def wire(self, x, EI, T, mpl, w_dofs, r_dofs, linear=False):
-        """Tensioned beam elements; returns each element's (left, right) slope dofs. Without
+    def add(self, dofs, k=None, m=None) -> None:
+        """Element matrices k and m ((n_el, nd, nd), or one (nd, nd) for all; None: zero) on
+        the dofs (n_el, nd) of n_el elements."""
+        dofs = np.asarray(dofs).astype(_INDEX)
+        zero = np.zeros((dofs.shape[1], dofs.shape[1]))
+        r, c, kv = element_triplets(dofs, zero if k is None else np.asarray(k, dtype=float))
+        self.rows.append(r)
+        self.cols.append(c)
+        self.kv.append(kv)
+        self.mv.append(element_triplets(dofs, zero if m is None else np.asarray(m, dtype=float))[2])
+
+    def wire(self, x, EI, T, mpl, w_dofs, r_dofs, linear=False, joined=None):
+        """Tensioned beam elements between the nodes x (all consecutive ones, or those where
+        ``joined``); returns each element's (left, right) slope dofs. Without
         bending stiffness (a string) the slopes are released element by element: the exact
         solution has a kink at every point load, which shared (C1) slopes cannot follow.
         ``linear``: a string as 2-node elements: tension T / l, exact for point loads at the
@@ -74,115 +90,108 @@ class _Builder:
         dispersion error is O((kh)^4) instead of the consistent mass's O((kh)^2), so the
         contact-force sigma follows the Hermite string's closely at the default mesh.
         Returns None (no slopes)."""
-        n_el = x.size - 1
+        e = np.arange(x.size - 1) if joined is None else np.flatnonzero(joined)
+        l = x[e + 1] - x[e]
         if linear:
             if EI != 0.0:
                 raise DesignError("linear elements are for strings (EI = 0)")
-            self.fixed.update(int(r) for r in r_dofs)
-            for e, l in enumerate(np.diff(x)):
-                self.add([w_dofs[e], w_dofs[e + 1]], T / l * np.array([[1.0, -1.0], [-1.0, 1.0]]),
-                         mpl * l / 12 * np.array([[5.0, 1.0], [1.0, 5.0]]))
+            self.fix(r_dofs)
+            self.add(np.column_stack([w_dofs[e], w_dofs[e + 1]]), (T / l)[:, None, None] * _BAR,
+                     (mpl * l / 12)[:, None, None] * _AVG_MASS)
             return None
         if EI == 0.0:
-            pairs = self.new(2 * n_el, np.repeat(x, 2)[1:-1]).reshape(n_el, 2)
-            self.fixed.update(int(r) for r in r_dofs)  # the shared slopes are not used
+            pairs = self.new(2 * e.size, np.column_stack([x[e], x[e + 1]]).ravel()).reshape(-1, 2)
+            self.fix(r_dofs)  # the shared slopes are not used
         else:
-            pairs = np.column_stack([r_dofs[:-1], r_dofs[1:]])
-        for e, l in enumerate(np.diff(x)):
-            d = [w_dofs[e], pairs[e, 0], w_dofs[e + 1], pairs[e, 1]]
-            self.add(d, beam_stiffness(l, EI, T), beam_mass(l, mpl))
+            pairs = np.column_stack([r_dofs[e], r_dofs[e + 1]])
+        dofs = np.column_stack([w_dofs[e], pairs[:, 0], w_dofs[e + 1], pairs[:, 1]])
+        self.add(dofs, beam_stiffness(l, EI, T), beam_mass(l, mpl))
         return pairs
 
     def matrices(self):
-        r, c = np.concatenate(self.rows), np.concatenate(self.cols)
-        K = sp.coo_matrix((np.concatenate(self.kv), (r, c)), shape=(self.n, self.n)).tocsr()
-        M = sp.coo_matrix((np.concatenate(self.mv), (r, c)), shape=(self.n, self.n)).tocsr()
-        keep = np.setdiff1d(np.arange(self.n), sorted(self.fixed))
-        # free dofs ordered along the line: the matrices become narrow bands
+        """K and M on the free dofs, ordered along the line (the matrices become narrow
+        bands), and the free index of every dof (-1: fixed)."""
+        free = np.ones(self.n, dtype=bool)
+        if self.fixed:
+            free[np.concatenate(self.fixed)] = False
+        keep = np.flatnonzero(free)
         xd = np.concatenate(self.x_of)
         keep = keep[np.argsort(xd[keep], kind="stable")]
-        new_index = -np.ones(self.n, dtype=int)
-        new_index[keep] = np.arange(keep.size)
+        new_index = np.full(self.n, -1, dtype=_INDEX)
+        new_index[keep] = np.arange(keep.size, dtype=_INDEX)
         self.dof_x = xd[keep]
-        return K[keep][:, keep].tocsr(), M[keep][:, keep].tocsr(), new_index
+        r, c = new_index[np.concatenate(self.rows)], new_index[np.concatenate(self.cols)]
+        on = (r >= 0) & (c >= 0)
+        r, c = r[on], c[on]
+        shape = (keep.size, keep.size)
+        K = sp.coo_matrix((np.concatenate(self.kv)[on], (r, c)), shape=shape).tocsr()
+        M = sp.coo_matrix((np.concatenate(self.mv)[on], (r, c)), shape=shape).tocsr()
+        return K, M, new_index.astype(np.int64)
 
 
 def assemble(design: CatenaryDesign, mesh_size: float = DEFAULT_MESH_SIZE,
              config: InitialConfiguration | None = None) -> FEModel:
-    """Build K and M of the design about its initial configuration (element length <= mesh_size)."""
+    """Build K and M of the design about its initial configuration (element length <= mesh_size).
+    A design beyond the size limits (:func:`.design.check_size`) is refused before meshing."""
+    check_size(design, mesh_size)
     if design.messenger is None:
         return _assemble_on_foundation(design, mesh_size)
     conf = config or initial_configuration(design, mesh_size)
     supports = conf.support_x
     dpos = conf.dropper_x
     stitch = design.stitch_wire
-    carried = np.zeros(dpos.size, dtype=bool)
     b = _Builder()
     # contact wire
     xc = conf.x
     wc, rc = b.new(xc.size, xc), b.new(xc.size, xc)
     cw = design.contact_wire
     rot_c = b.wire(xc, cw.EI, cw.T, cw.mass_per_length, wc, rc)
-    nc = {round(v, 9): i for i, v in enumerate(xc)}
-    b.fixed.update({int(wc[0]), int(wc[-1])})  # anchored at the first and last supports
-    for s0 in supports[1:-1]:  # steady arms
-        i = nc[round(s0, 9)]
-        b.add([wc[i]], [[design.steady_arm.stiffness]], [[design.steady_arm.mass]])
+    b.fix([wc[0], wc[-1]])  # anchored at the first and last supports
+    arms = wc[node_index(xc, supports[1:-1])]  # steady arms
+    b.add(arms[:, None], [[design.steady_arm.stiffness]], [[design.steady_arm.mass]])
     # messenger (its own mesh: supports, the droppers it carries, the stitch-wire ends)
-    mw = design.messenger
-    ends = []
+    sw = stitch_wires(design, supports, dpos, mesh_size)
+    direct = np.ones(dpos.size, dtype=bool) if sw is None else ~sw.carried
+    ends = np.zeros(0)
     if stitch is not None:
-        for s0 in supports:
-            near = np.abs(dpos - s0) < stitch.length / 2
-            carried |= near
-            ends += [s0 - stitch.length / 2, s0 + stitch.length / 2]
-    ends = np.array([e for e in ends if 0 < e < supports[-1]])
-    xm = line_mesh(np.concatenate([supports, dpos[~carried], ends]), mesh_size)
+        ends = np.concatenate([supports - stitch.length / 2, supports + stitch.length / 2])
+        ends = ends[(ends > 0) & (ends < supports[-1])]
+    mm = mesh_lines(np.concatenate([supports, dpos[direct], ends]), mesh_size)
+    xm = mm.x
     wm, rm = b.new(xm.size, xm), b.new(xm.size, xm)
+    mw = design.messenger
     b.wire(xm, mw.EI, mw.T, mw.mass_per_length, wm, rm)
-    nm = {round(v, 9): i for i, v in enumerate(xm)}
+    at_support = wm[mm.point_node[:supports.size]]
     k_sup = design.messenger_support_stiffness
-    support_dof = {round(s0, 9): int(wm[nm[round(s0, 9)]]) for s0 in supports[1:-1]}
-    b.fixed.update(int(wm[nm[round(s0, 9)]]) for s0 in (supports[0], supports[-1]))  # anchored
+    b.fix(at_support[[0, -1]])  # anchored
     if np.isinf(k_sup):  # rigid supports
-        b.fixed.update(support_dof.values())
+        b.fix(at_support[1:-1])
     else:  # the cantilever's vertical flexibility: a spring under the messenger, pre-loaded
-        for d in support_dof.values():  # so the static configuration is unchanged
-            b.add([d], [[k_sup]], None)
-    carrier = np.full(dpos.size, -1)
-    for j in np.flatnonzero(~carried):
-        carrier[j] = wm[nm[round(dpos[j], 9)]]
+        b.add(at_support[1:-1, None], [[k_sup]], None)  # so the static configuration is unchanged
+    carrier = np.full(dpos.size, -1, dtype=np.int64)
+    carrier[direct] = wm[mm.point_node[supports.size:supports.size + np.count_nonzero(direct)]]
     # stitch wires: fixed at the support, their ends tied to the messenger
-    if stitch is not None:
-        for s0, near, a, e in stitch_spans(design, supports, dpos):
-            xs = line_mesh(np.concatenate([[a, s0, e], dpos[near]]), mesh_size)
-            ws, rs = b.new(xs.size, xs), b.new(xs.size, xs)
-            ns = {round(v, 9): i for i, v in enumerate(xs)}
-            for v in (a, e):  # tie: the stitch wire's end moves with the messenger there
-                i = ns[round(v, 9)]
-                if 0 < v < supports[-1]:
-                    b.fixed.add(int(ws[i]))  # the dof given up for the messenger's
-                    ws[i] = wm[nm[round(v, 9)]]
-                else:
-                    b.fixed.add(int(ws[i]))
-            i0 = ns[round(s0, 9)]
-            b.fixed.add(int(ws[i0]))  # hung at the support: moves with the messenger there
-            if not np.isinf(k_sup) and round(s0, 9) in support_dof:
-                ws[i0] = support_dof[round(s0, 9)]
-            b.wire(xs, 0.0, stitch.T, stitch.mass_per_length, ws, rs, linear=True)
-            for j in near:
-                carrier[j] = ws[ns[round(dpos[j], 9)]]
+    if sw is not None:
+        xs = sw.mesh.x
+        ws, rs = b.new(xs.size, xs), b.new(xs.size, xs)
+        b.fix(ws[sw.end_node])  # at the line's ends: fixed; inside it: given up for the messenger's
+        b.fix(ws[sw.support_node])  # hung at the support: moves with the messenger there
+        inner = sw.interior_ends(supports[-1])
+        ws[sw.end_node[inner]] = wm[node_index(xm, sw.ends[inner])]  # tie: moves with the messenger
+        if not np.isinf(k_sup):
+            on_arm = (sw.support_x > 0) & (sw.support_x < supports[-1])
+            ws[sw.support_node[on_arm]] = wm[node_index(xm, sw.support_x[on_arm])]
+        b.wire(xs, 0.0, stitch.T, stitch.mass_per_length, ws, rs, linear=True, joined=sw.mesh.joined)
+        carrier[sw.carried] = ws[sw.dropper_node[sw.carried]]
     # droppers: vertical bars, k = EA / l (or the given stiffness); masses lumped at the ends
     dr = design.droppers
     k_d = np.full(dpos.size, dr.stiffness) if dr.stiffness else dr.EA / conf.dropper_length
     m_half = 0.5 * dr.mass_per_length * conf.dropper_length
-    dd = np.empty((dpos.size, 2), dtype=int)
-    for j, x in enumerate(dpos):
-        c_dof = wc[nc[round(x, 9)]]
-        t_dof = carrier[j]
-        b.add([c_dof, t_dof], k_d[j] * np.array([[1, -1], [-1, 1]]),
-              np.diag([m_half[j] + dr.clamp_mass_contact, m_half[j] + dr.clamp_mass_messenger]))
-        dd[j] = (c_dof, t_dof)
+    dd = np.column_stack([wc[node_index(xc, dpos)], carrier])
+    m_d = np.zeros((dpos.size, 2, 2))
+    m_d[:, 0, 0] = m_half + dr.clamp_mass_contact
+    m_d[:, 1, 1] = m_half + dr.clamp_mass_messenger
+    b.add(dd, k_d[:, None, None] * _BAR, m_d)
     K, M, new_index = b.matrices()
     return FEModel(design=design, config=conf, K=K, M=M, x_contact=xc, contact_dof=new_index[wc],
                    contact_rot_dof=new_index[rot_c], dropper_dofs=new_index[dd], dropper_k=k_d,
@@ -201,9 +210,8 @@ def _assemble_on_foundation(design: CatenaryDesign, mesh_size: float) -> FEModel
     w, r = b.new(x.size, x), b.new(x.size, x)
     cw = design.contact_wire
     rot = b.wire(x, cw.EI, cw.T, cw.mass_per_length, w, r)
-    for e, l in enumerate(np.diff(x)):
-        b.add([w[e], rot[e, 0], w[e + 1], rot[e, 1]], beam_mass(l, design.foundation.stiffness), None)
-    b.fixed.update({int(w[0]), int(w[-1])})
+    b.add(np.column_stack([w[:-1], rot[:, 0], w[1:], rot[:, 1]]), beam_mass(np.diff(x), design.foundation.stiffness))
+    b.fix([w[0], w[-1]])
     K, M, new_index = b.matrices()
     # the design height at the supports, a parabolic pre-sag between them (a profile z0 whose
     # span harmonics the closed form takes); the slope jumps at the supports (the nodes there

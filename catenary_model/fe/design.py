@@ -14,13 +14,29 @@ from pathlib import Path
 
 from pantograph_model.base import ParameterError, read_toml
 
+from .elements import element_count
+
 
 __all__ = ["WireSection", "Droppers", "StitchWire", "SteadyArm", "Foundation", "Damping",
-           "CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR"]
+           "CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR",
+           "MAX_SPANS", "MAX_DOFS", "estimated_dofs", "check_size"]
 
 DESIGN_DIR = Path(__file__).resolve().parent / "designs"
 PRESETS = ("seed", "uniform_string", "en50318_2002")
 G = 9.81  # gravity [m/s^2]
+
+#: Most spans a design may have: tens of kilometres at usual span lengths, more than any run
+#: the model is meant for covers (the set-up and every time step grow with the line's length).
+#: benchmarks/fe_assembly.py measures the set-up against the number of spans.
+MAX_SPANS = 1000
+
+#: Most degrees of freedom the FE model may have, as :func:`estimated_dofs` counts them before
+#: meshing (about the wires' dofs per node times the line's length over the mesh size). The
+#: statics, the assembly and the stepper's banded factor grow linearly with it: at this size
+#: they stay within a few GiB of memory and well under a minute on a 2-core machine with
+#: 24 GiB, and MAX_SPANS spans of the seed line fit at the default mesh size (finer meshes
+#: allow fewer spans). benchmarks/fe_assembly.py gives the measured times and memory.
+MAX_DOFS = 2_000_000
 
 
 class DesignError(ParameterError):
@@ -48,6 +64,11 @@ class WireSection:
     EA: float  # axial stiffness [N]
     EI: float  # bending stiffness [N m^2]
     T: float  # tension [N]
+
+    @property
+    def wave_speed(self) -> float:
+        """Speed of transverse waves on the tensioned wire, sqrt(T / (rho A)) [m/s]."""
+        return math.sqrt(self.T / self.mass_per_length)
 
     @classmethod
     def from_table(cls, where: str, t: dict) -> "WireSection":
@@ -173,8 +194,8 @@ def design_from_dict(d: dict, where: str = "design") -> CatenaryDesign:
     _unknown(where, d, _TOP)
     _require(where, d, ["name", "spans", "span_length", "contact_wire", "contact_wire_height"])
     spans = d["spans"]
-    if isinstance(spans, bool) or not isinstance(spans, int) or spans < 1:
-        raise DesignError(f"{where}: 'spans' must be an integer >= 1 (got {spans!r})")
+    if isinstance(spans, bool) or not isinstance(spans, int) or not 1 <= spans <= MAX_SPANS:
+        raise DesignError(f"{where}: 'spans' must be an integer in [1, {MAX_SPANS}] (got {spans!r})")
     L = _num(where, "span_length", d["span_length"], positive=True)
     cw = WireSection.from_table(f"{where} [contact_wire]", d["contact_wire"])
     h = _num(where, "contact_wire_height", d["contact_wire_height"], positive=True)
@@ -270,6 +291,65 @@ def design_from_dict(d: dict, where: str = "design") -> CatenaryDesign:
                           droppers=drop, stitch_wire=stitch, steady_arm=steady, foundation=found,
                           messenger_support_stiffness=ks, damping=damping,
                           provenance=dict(d.get("provenance", {})))
+
+
+def _dofs_per_element(EI: float) -> int:
+    """A Hermite beam's free dofs per element: w and w' at a node; a string (EI = 0) releases
+    the slopes element by element: w and two slopes."""
+    return 2 if EI > 0 else 3
+
+
+def _stitch_nodes(design: CatenaryDesign, mesh_size: float) -> int:
+    """Nodes of one stitch wire around an interior support (the widest; 0 without stitch wires)."""
+    st, L = design.stitch_wire, design.span_length
+    if st is None:
+        return 0
+    p = [x for x in design.droppers.positions if x < st.length / 2]
+    p += [x - L for x in design.droppers.positions if L - x < st.length / 2]
+    return element_count([-st.length / 2, 0.0, st.length / 2, *p], mesh_size) + 1
+
+
+def _dofs_per_span_and_support(design: CatenaryDesign, mesh_size: float) -> tuple[int, int]:
+    """(the wires' dofs per span, a stitch wire's per support): bounds, counted without meshing."""
+    L = design.span_length
+    pts = [0.0, L]
+    if design.droppers is not None:
+        pts += list(design.droppers.positions)
+    if design.stitch_wire is not None:
+        pts += [e for e in (design.stitch_wire.length / 2, L - design.stitch_wire.length / 2) if 0 < e < L]
+    n_el = element_count(pts, mesh_size)
+    per_span = _dofs_per_element(design.contact_wire.EI) * n_el
+    if design.messenger is not None:
+        per_span += _dofs_per_element(design.messenger.EI) * n_el
+    return per_span, _stitch_nodes(design, mesh_size)
+
+
+def estimated_dofs(design: CatenaryDesign, mesh_size: float) -> int:
+    """An upper bound of the FE model's free dofs at elements no longer than ``mesh_size`` [m],
+    counted without meshing: per span the contact wire's elements between its special points
+    (supports, droppers, stitch-wire ends), as many for the messenger, and one stitch wire's
+    nodes per support."""
+    per_span, per_support = _dofs_per_span_and_support(design, mesh_size)
+    return design.spans * per_span + (design.spans + 1) * per_support
+
+
+def check_size(design: CatenaryDesign, mesh_size: float) -> int:
+    """:func:`estimated_dofs` if the design at ``mesh_size`` [m] is within :data:`MAX_SPANS`
+    and :data:`MAX_DOFS`, else :class:`DesignError` naming the value, the limit and the spans
+    this mesh size allows. Cheap: the FE model calls it before meshing."""
+    if not 1 <= design.spans <= MAX_SPANS:
+        raise DesignError(f"design '{design.name}': 'spans' must be in [1, {MAX_SPANS}] (got {design.spans})")
+    n = estimated_dofs(design, mesh_size)
+    if n <= MAX_DOFS:
+        return n
+    per_span, per_support = _dofs_per_span_and_support(design, mesh_size)
+    fit = (MAX_DOFS - per_support) // (per_span + per_support)
+    what = (f"at this mesh size 'spans' must be in [1, {fit}] (or the mesh_size coarser)" if fit >= 1 else
+            f"'span_length' must be shorter (one span makes {per_span + 2 * per_support:.3g}) "
+            "or the mesh_size coarser")
+    raise DesignError(f"design '{design.name}': 'spans' = {design.spans} (of {design.span_length:g} m) at "
+                      f"mesh_size {mesh_size:g} m makes about {n:.3g} dofs, more than the {MAX_DOFS:.3g} "
+                      f"the FE model takes; {what}")
 
 
 def load_design(name_or_path: str | Path) -> CatenaryDesign:

@@ -24,7 +24,8 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from pantograph_model.base import ParameterError, require_positive
+from pantograph_model.base import ParameterError, require_in_range, require_positive
+from pantograph_model.parameters import MAX_STATIC_UPLIFT
 from pantograph_model.stepping import StepError, TimeStepper
 
 from .assembly import FEModel
@@ -32,7 +33,7 @@ from .banded import BandedCholesky
 from .elements import hermite
 from .hht import HHT_PAPER, effective_weights, predictor_matrix
 
-__all__ = ["FEDynamics", "ContactLaw"]
+__all__ = ["FEDynamics", "ContactLaw", "check_speed", "speed_ratio", "RECOMMENDED_SPEED_RATIO"]
 
 
 class ContactLaw(Protocol):
@@ -41,6 +42,29 @@ class ContactLaw(Protocol):
     def forces(self, compliance: np.ndarray, w_free: np.ndarray) -> np.ndarray:
         """Contact forces F [N] at t_n+1, given that the wire's displacement at the contact
         points at t_n+1 is ``w_free + compliance @ F`` [m] (compliance: n x n, [m/N])."""
+
+
+#: The highest speed recommended for a line, as a fraction of its contact wire's wave speed
+#: (EN 50119: at most 70 %; beyond it the wire's uplift and the force scatter grow fast).
+RECOMMENDED_SPEED_RATIO = 0.7
+
+
+def check_speed(model: FEModel, v: float) -> float:
+    """The train speed ``v`` [m/s] if >= 0 and below the contact wire's wave speed, where a
+    moving load no longer meets a wave ahead of it (the response is a shock), else
+    :class:`ParameterError`. Above :data:`RECOMMENDED_SPEED_RATIO` of it a run is legal but
+    unusual: see :func:`speed_ratio`."""
+    v = float(v)
+    c = model.design.contact_wire.wave_speed
+    if not 0.0 <= v < c:
+        raise ParameterError(f"parameter 'v' must be in [0, {c:.1f}) m/s, below the contact wire's wave speed "
+                             f"sqrt(T/(rho A)) (got {v:g})")
+    return v
+
+
+def speed_ratio(model: FEModel, v: float) -> float:
+    """``v`` over the contact wire's wave speed (EN 50119 recommends at most 0.7)."""
+    return float(v) / model.design.contact_wire.wave_speed
 
 
 class FEDynamics(TimeStepper):
@@ -83,7 +107,7 @@ class FEDynamics(TimeStepper):
         super().__init__(hold="foh" if hold == "quadratic" else hold)
         self.model = model
         self.h = require_positive("h", h)
-        self.v, self.x0 = float(v), float(x0)
+        self.v, self.x0 = check_speed(model, v), float(x0)
         self.offsets = np.asarray(offsets, dtype=float)
         if contact_law is not None and self.hold != "foh":
             raise ParameterError(f"a contact law needs hold 'foh' (got {hold!r})")
@@ -122,6 +146,8 @@ class FEDynamics(TimeStepper):
         self._base_cache = None
         # state: static equilibrium under the initial forces at the start positions
         F0 = np.zeros(n) if initial_forces is None else np.asarray(initial_forces, dtype=float)[:n]
+        for F in F0:  # the pantographs' mean forces: the pantographs' own range
+            require_in_range("F_mean", F, 0.0, MAX_STATIC_UPLIFT, "N")
         self._inputs = F0.copy()
         self._prev_inputs = F0.copy()
         self._prev2_inputs = F0.copy()

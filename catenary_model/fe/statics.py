@@ -23,21 +23,32 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..analytic.profile import HeightProfile
-from .design import G, CatenaryDesign, DesignError
-from .elements import DEFAULT_MESH_SIZE, beam_load, beam_stiffness, hermite, interpolate, line_mesh
+from .banded import BandedCholesky
+from .design import G, CatenaryDesign, DesignError, check_size
+from .elements import (DEFAULT_MESH_SIZE, LineMesh, beam_load, beam_stiffness, element_triplets, hermite,
+                       interpolate, mesh_lines, node_index)
 
-__all__ = ["TensionedBeam", "InitialConfiguration", "initial_configuration", "stitch_spans"]
+__all__ = ["TensionedBeam", "InitialConfiguration", "initial_configuration", "StitchWires", "stitch_wires"]
+
+
+def _complement(n: int, fixed: np.ndarray) -> np.ndarray:
+    """The indices in range(n) not in ``fixed``, increasing."""
+    free = np.ones(n, dtype=bool)
+    free[fixed] = False
+    return np.flatnonzero(free)
 
 
 @dataclass
 class TensionedBeam:
     """A tensioned beam on given node positions: assembly (COO then CSR) and a solve with
-    prescribed nodal displacements (condensed out)."""
+    prescribed nodal displacements (condensed out). With ``joined`` the nodes carry several
+    beams one after another (no element where ``joined`` is False): one block-diagonal system."""
 
-    x: np.ndarray  # node positions [m], increasing
+    x: np.ndarray  # node positions [m], increasing (within each beam)
     EI: float
     T: float
     q: float  # uniform load [N/m] (> 0 upward)
+    joined: np.ndarray | None = None  # (n - 1,): nodes i and i + 1 are the ends of an element
 
     def assemble(self):
         """(K, f) of the beam; assembled once (the instance is immutable) and reused."""
@@ -46,42 +57,54 @@ class TensionedBeam:
             return cached[0], cached[1].copy()
         x = np.asarray(self.x, dtype=float)
         n = x.size
-        rows, cols, vals = [], [], []
-        f = np.zeros(2 * n)
-        for e, l in enumerate(np.diff(x)):
-            dofs = np.array([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3])
-            k = beam_stiffness(l, self.EI, self.T)
-            rows.append(np.repeat(dofs, 4))
-            cols.append(np.tile(dofs, 4))
-            vals.append(k.ravel())
-            f[dofs] += beam_load(l, self.q)
-        K = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(2 * n, 2 * n)).tocsr()
-        object.__setattr__(self, "_assembled", (K, f.copy()))
+        e = np.arange(n - 1) if self.joined is None else np.flatnonzero(self.joined)
+        l = x[e + 1] - x[e]
+        dofs = 2 * e[:, None] + np.arange(4)  # (w, w') at both ends of every element
+        rows, cols, vals = element_triplets(dofs, beam_stiffness(l, self.EI, self.T))
+        K = sp.coo_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n)).tocsr()
+        f = np.bincount(dofs.ravel(), weights=beam_load(l, self.q).ravel(), minlength=2 * n)
+        self._assembled = (K, f.copy())
         return K, f
+
+    def _condensed(self, fixed: np.ndarray):
+        """(free dofs, factor of K_free,free, K_free,fixed, K_fixed,:) for these fixed dofs: the
+        last set is kept, so repeated solves with the same supports factorise once. K_free,free
+        is positive definite (tension, some w fixed) and a band (dofs node after node)."""
+        key = fixed.tobytes()
+        cached = self.__dict__.get("_condensed_for")
+        if cached is None or cached[0] != key:
+            K, _ = self.assemble()
+            free = _complement(K.shape[0], fixed)
+            Kf = K[free]
+            cached = (key, free, BandedCholesky(Kf[:, free]), Kf[:, fixed].tocsr(), K[fixed])
+            self._condensed_for = cached
+        return cached[1:]
 
     def solve(self, fixed_nodes, fixed_values, point_loads=None, springs=None):
         """Displacements w at the nodes and reactions at the fixed nodes [N] (> 0: the support
-        pushes the beam up). ``point_loads``: {node: force [N] (> 0 up)}; ``springs``:
-        {node: (stiffness [N/m], rest height [m])}."""
+        pushes the beam up). ``point_loads``: {node: force [N] (> 0 up)} or (nodes, forces)
+        arrays (forces at one node add up); ``springs``: {node: (stiffness [N/m], rest height [m])}."""
         K, f = self.assemble()
-        for node, F in (point_loads or {}).items():
-            f[2 * node] += F
+        if point_loads is not None:
+            nodes, F = ((list(point_loads), list(point_loads.values())) if isinstance(point_loads, dict)
+                        else point_loads)
+            f += np.bincount(2 * np.asarray(nodes, dtype=np.int64), weights=np.asarray(F, dtype=float),
+                             minlength=f.size)
+        fixed = np.asarray(fixed_nodes, dtype=np.int64) * 2
+        u = np.zeros(K.shape[0])
+        u[fixed] = fixed_values
         if springs:
             ks = np.zeros(K.shape[0])
             for node, (k, z_rest) in springs.items():
                 ks[2 * node] += k
                 f[2 * node] += k * z_rest
             K = K + sp.diags(ks)
-        n_dof = K.shape[0]
-        fixed = np.asarray(fixed_nodes, dtype=int) * 2
-        u = np.zeros(n_dof)
-        u[fixed] = fixed_values
-        free = np.setdiff1d(np.arange(n_dof), fixed)
-        rhs = f[free] - K[free][:, fixed] @ u[fixed]
-        u[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
-        reactions = K[fixed] @ u - f[fixed]
-        return u[0::2], u[1::2], reactions
+            free = _complement(K.shape[0], fixed)
+            u[free] = spla.spsolve(K[free][:, free].tocsc(), f[free] - K[free][:, fixed] @ u[fixed])
+            return u[0::2], u[1::2], K[fixed] @ u - f[fixed]
+        free, lu, K_free_fixed, K_fixed = self._condensed(fixed)
+        u[free] = lu.solve(f[free] - K_free_fixed @ u[fixed])
+        return u[0::2], u[1::2], K_fixed @ u - f[fixed]
 
 
 @dataclass(frozen=True)
@@ -147,18 +170,52 @@ class InitialConfiguration:
         return HeightProfile(xs, self.contact_height(a + xs), self.span_length)
 
 
-def stitch_spans(design: CatenaryDesign, supports: np.ndarray, dpos: np.ndarray):
-    """For every support with a stitch wire: (support x, indices of the droppers it carries,
-    its start x, its end x), the ends clipped to the line."""
+@dataclass(frozen=True)
+class StitchWires:
+    """The line's stitch wires, one at every support that has droppers within half its length,
+    meshed together wire after wire along the line (they do not overlap)."""
+
+    support_x: np.ndarray  # (n_wires,) the support each hangs from [m]
+    ends: np.ndarray  # (n_wires, 2) its ends, clipped to the line [m]
+    carried: np.ndarray  # (n_droppers,) whether a stitch wire carries the dropper
+    mesh: LineMesh  # all of them, one line per wire
+    support_node: np.ndarray  # (n_wires,) node at the support
+    end_node: np.ndarray  # (n_wires, 2) nodes at the ends
+    dropper_node: np.ndarray  # (n_droppers,) node of each carried dropper (-1: none)
+
+    def interior_ends(self, line_end: float) -> np.ndarray:
+        """(n_wires, 2) whether each end lies inside the line (on the messenger): the others
+        are at the first or last support."""
+        return (self.ends > 0.0) & (self.ends < line_end)
+
+
+def stitch_wires(design: CatenaryDesign, supports: np.ndarray, dpos: np.ndarray,
+                 mesh_size: float) -> StitchWires | None:
+    """The stitch wires of the design (None without) on the mesh of element length <= mesh_size
+    [m]: a dropper is carried by the stitch wire of a support closer than half its length."""
     st = design.stitch_wire
     if st is None:
-        return []
-    out = []
-    for s0 in supports:
-        near = np.flatnonzero(np.abs(dpos - s0) < st.length / 2)
-        if near.size:
-            out.append((s0, near, max(0.0, s0 - st.length / 2), min(supports[-1], s0 + st.length / 2)))
-    return out
+        return None
+    half = st.length / 2
+    near = np.clip(np.searchsorted(supports, dpos), 1, supports.size - 1)  # the nearest support
+    near = np.where(dpos - supports[near - 1] <= supports[near] - dpos, near - 1, near)
+    carried = np.abs(dpos - supports[near]) < half
+    has = np.zeros(supports.size, dtype=bool)
+    has[near[carried]] = True
+    wire_of_support = np.cumsum(has) - 1
+    s0 = supports[has]
+    ends = np.column_stack([np.maximum(0.0, s0 - half), np.minimum(supports[-1], s0 + half)])
+    n_w = s0.size
+    wire = np.arange(n_w)
+    dw = wire_of_support[near[carried]]  # the wire of each carried dropper
+    mesh = mesh_lines(np.concatenate([ends[:, 0], s0, ends[:, 1], dpos[carried]]), mesh_size,
+                      np.concatenate([wire, wire, wire, dw]))
+    nodes = mesh.point_node
+    dropper_node = np.full(dpos.size, -1, dtype=np.int64)
+    dropper_node[carried] = nodes[3 * n_w:]
+    return StitchWires(support_x=s0, ends=ends, carried=carried, mesh=mesh, support_node=nodes[n_w:2 * n_w],
+                       end_node=np.column_stack([nodes[:n_w], nodes[2 * n_w:3 * n_w]]),
+                       dropper_node=dropper_node)
 
 
 def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MESH_SIZE) -> InitialConfiguration:
@@ -167,17 +224,19 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MES
     if design.messenger is None or design.droppers is None:
         raise DesignError(f"design '{design.name}' has no messenger and droppers: its contact wire "
                           "rests on a foundation and needs no initial configuration")
+    check_size(design, mesh_size)
     L, n_sp = design.span_length, design.spans
     supports = L * np.arange(n_sp + 1)
-    dpos = np.concatenate([s + np.asarray(design.droppers.positions) for s in supports[:-1]])
+    dpos = (supports[:-1, None] + np.asarray(design.droppers.positions)).ravel()
     stitch = design.stitch_wire
-    ends = []
+    ends = np.zeros(0)
     if stitch is not None:
         ends = np.concatenate([supports - stitch.length / 2, supports + stitch.length / 2])
         ends = ends[(ends > 0) & (ends < supports[-1])]
-    x = line_mesh(np.concatenate([supports, dpos, ends]), mesh_size)
-    node = {round(v, 9): i for i, v in enumerate(x)}
-    idx = lambda v: node[round(v, 9)]  # noqa: E731
+    mesh = mesh_lines(np.concatenate([supports, dpos, ends]), mesh_size)
+    x = mesh.x
+    i_sup = mesh.point_node[:supports.size]
+    i_drop = mesh.point_node[supports.size:supports.size + dpos.size]
     h = design.contact_wire_height
     # design heights at the droppers: parabolic pre-sag between the supports
     s = (dpos - supports[np.searchsorted(supports, dpos) - 1]) / L
@@ -188,65 +247,61 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MES
     #    hang on it
     cw = design.contact_wire
     beam = TensionedBeam(x, cw.EI, cw.T, -cw.mass_per_length * G)
-    fixed = [idx(v) for v in supports] + [idx(v) for v in dpos]
-    values = np.concatenate([np.full(supports.size, h), z_design])
-    loads = {idx(v): -clamp_c for v in dpos}
-    w_c, slope_c, R = beam.solve(fixed, values, loads)
+    w_c, slope_c, R = beam.solve(np.concatenate([i_sup, i_drop]),
+                                 np.concatenate([np.full(supports.size, h), z_design]),
+                                 (i_drop, np.full(dpos.size, -clamp_c)))
     support_force = R[: supports.size]
     F_drop = R[supports.size:]  # upward pull of each dropper on the contact wire
     # a dropper's own weight (length taken as the system height: ~1 N of ~100 N), half at each end
-    carried = np.zeros(dpos.size, dtype=bool)
     w_dropper = design.droppers.mass_per_length * G * design.system_height
+    hang = F_drop + 0.5 * w_dropper + clamp_m  # what each dropper hangs on what carries it [N]
     # 2. stitch wires carry the droppers within them; the messenger the others
     mw = design.messenger
     top = h + design.system_height
-    z_carrier = np.full(dpos.size, np.nan)
-    spans_st = stitch_spans(design, supports, dpos) if stitch is not None else []
-    for _, near, _, _ in spans_st:
-        carried[near] = True
-    direct = {}  # the droppers the messenger carries itself
-    for j in np.flatnonzero(~carried):
-        direct[idx(dpos[j])] = direct.get(idx(dpos[j]), 0.0) - (F_drop[j] + 0.5 * w_dropper + clamp_m)
+    sw = stitch_wires(design, supports, dpos, mesh_size)
+    carried = np.zeros(dpos.size, dtype=bool) if sw is None else sw.carried
+    direct = ~carried
     mb = TensionedBeam(x, mw.EI, mw.T, -mw.mass_per_length * G)
     # The stitch wires hang from the messenger at their ends, so where their ends are depends on
     # the messenger's sag (some 0.3 m over half a stitch wire) and what they load the messenger
     # with on where their ends are (a height difference tilts a 3.5 kN wire): iterated to
-    # consistency, from the ends at the support height.
-    z_end: dict[float, float] = {}
-    stitch_xz: list = []
-    beams = {}
+    # consistency, from the ends at the support height. All stitch wires are one block-diagonal
+    # system, factorised once like the messenger's.
+    if sw is not None:
+        sb = TensionedBeam(sw.mesh.x, 0.0, stitch.T, -stitch.mass_per_length * G, joined=sw.mesh.joined)
+        inner = sw.interior_ends(supports[-1])
+        tied = sw.end_node[inner]  # stitch-wire nodes hung from the messenger
+        tied_m = node_index(x, sw.ends[inner])  # the messenger's nodes there
+        s_fixed = np.unique(np.concatenate([sw.support_node, sw.end_node.ravel()]))
+        s_tied = np.searchsorted(s_fixed, tied)
+        s_loads = (sw.dropper_node[carried], -hang[carried])
+    else:
+        tied_m = s_tied = np.zeros(0, dtype=np.int64)
+    z_end = np.full(tied_m.size, top)
+    m_nodes = np.concatenate([i_drop[direct], tied_m])
     for _ in range(100):
-        m_loads = dict(direct)
-        stitch_xz = []
-        for s0, near, a, b in spans_st:
-            if s0 not in beams:
-                xs = line_mesh(np.concatenate([[a, s0, b], dpos[near]]), mesh_size)
-                beams[s0] = (xs, {round(v, 9): i for i, v in enumerate(xs)},
-                             TensionedBeam(xs, 0.0, stitch.T, -stitch.mass_per_length * G))
-            xs, sn, sw = beams[s0]
-            pl = {sn[round(dpos[j], 9)]: -(F_drop[j] + 0.5 * w_dropper + clamp_m) for j in near}
-            pts = sorted({round(v, 9) for v in (a, s0, b)})  # a support at the line's end is an end
-            zs = [top if (v == round(s0, 9) or v in (0.0, round(supports[-1], 9))) else z_end.get(v, top)
-                  for v in pts]
-            ws, _, Rs = sw.solve([sn[v] for v in pts], np.array(zs), pl)
-            stitch_xz.append((xs, ws))
-            for j in near:
-                z_carrier[j] = ws[sn[round(dpos[j], 9)]]
-            for v, r in zip(pts, Rs):
-                if v != round(s0, 9) and 0.0 < v < supports[-1]:  # on the messenger
-                    m_loads[idx(v)] = m_loads.get(idx(v), 0.0) - r
-        w_m, _, _ = mb.solve([idx(v) for v in supports], np.full(supports.size, top), m_loads)
-        new = {round(v, 9): float(w_m[idx(v)]) for _, _, a, b in spans_st for v in (a, b)
-               if 0.0 < v < supports[-1]}
-        change = max((abs(new[v] - z_end.get(v, top)) for v in new), default=0.0)
+        m_loads = -hang[direct]
+        if sw is not None:
+            s_values = np.full(s_fixed.size, top)
+            s_values[s_tied] = z_end
+            w_s, _, R_s = sb.solve(s_fixed, s_values, s_loads)
+            m_loads = np.concatenate([m_loads, -R_s[s_tied]])
+        w_m, _, _ = mb.solve(i_sup, np.full(supports.size, top), (m_nodes, m_loads))
+        new = w_m[tied_m]
+        change = float(np.max(np.abs(new - z_end), initial=0.0))
         z_end = new
         if change < 1e-11:
             break
     else:
         raise DesignError(f"design '{design.name}': the stitch wires and the messenger do not settle "
                           "to one static shape")
-    for j in np.flatnonzero(~carried):
-        z_carrier[j] = w_m[idx(dpos[j])]
+    z_carrier = np.empty(dpos.size)
+    z_carrier[direct] = w_m[i_drop[direct]]
+    stitch_xz = ()
+    if sw is not None:
+        z_carrier[carried] = w_s[sw.dropper_node[carried]]
+        cuts = np.flatnonzero(~sw.mesh.joined) + 1
+        stitch_xz = tuple(zip(np.split(sw.mesh.x, cuts), np.split(w_s, cuts)))
     length = z_carrier - z_design
     tension = F_drop + 0.5 * w_dropper
     if np.any(length <= 0):
@@ -260,4 +315,4 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MES
     return InitialConfiguration(x=x, z_contact=w_c, slope_contact=slope_c, z_messenger=w_m, dropper_x=dpos,
                                 dropper_length=length, dropper_tension=tension, support_force=support_force,
                                 support_x=supports, span_length=L, span_index=n_sp // 2,
-                                stitch_shapes=tuple(stitch_xz))
+                                stitch_shapes=stitch_xz)

@@ -9,6 +9,7 @@ import numpy as np
 
 import catenary_model as cm
 import pantograph_model as pm
+from pantograph_model.parameters import MAX_STATIC_UPLIFT
 
 from ..plots import pyplot
 from .common import cx, out_dir
@@ -132,8 +133,8 @@ def cmd_steady(a) -> int:
             raise cm.ParameterError(f"--separation-m must be > 0 m for two pantographs (got {a.separation_m:g})")
     if not np.isfinite(a.fmax_hz) or a.fmax_hz <= 0 or a.fmax_hz > MAX_FREQ_HZ:
         raise cm.ParameterError(f"--fmax-hz must be in (0, {MAX_FREQ_HZ:g}] Hz (got {a.fmax_hz:g})")
-    if a.mean_force is not None and not np.isfinite(a.mean_force):
-        raise cm.ParameterError(f"--mean-force must be a finite force in N (got {a.mean_force:g})")
+    if a.mean_force is not None and not 0 <= a.mean_force <= MAX_STATIC_UPLIFT:
+        raise cm.ParameterError(f"--mean-force must be in [0, {MAX_STATIC_UPLIFT:g}] N (got {a.mean_force:g})")
     profile = _profile(a)
     Hp = _pantograph(a)
     Fm = float(cm.max_mean_contact_force(a.speed_kmh)) if a.mean_force is None else a.mean_force

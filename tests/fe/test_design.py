@@ -54,7 +54,7 @@ def _seed_dict():
     (lambda d: d["contact_wire"].__setitem__("T", -5.0), "[contact_wire]: 'T' must be > 0 (got -5)"),
     (lambda d: d["messenger"].pop("A"), "[messenger]: missing ['A']"),
     (lambda d: d.__setitem__("spanz", 3), "unknown key(s) ['spanz']"),
-    (lambda d: d.__setitem__("spans", 0), "'spans' must be an integer >= 1 (got 0)"),
+    (lambda d: d.__setitem__("spans", 0), "'spans' must be an integer in [1, 1000] (got 0)"),
     (lambda d: d["stitch_wire"].__setitem__("length", 8.0), "does not reach the droppers nearest the supports"),
     (lambda d: d.pop("droppers") and d.pop("stitch_wire"), "a messenger needs droppers"),
     (lambda d: d["damping"].__setitem__("beta", "big"), "[damping]: 'beta' must be a number"),
