@@ -110,3 +110,19 @@ def test_bad_input_touches_no_folder(tmp_path):
     p.write_text(SINGLE.read_text().replace("step = 0.004 ", "step = -1.0 "))
     done = _cli(["run", str(p), "--out", str(tmp_path / "out")])
     assert done.returncode == 2 and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("scenario", ["asm2_single", pytest.param("asm2_double", marks=pytest.mark.slow)])
+def test_two_runs_give_bit_identical_records(tmp_path, fmu_dir, scenario):
+    """The same scenario run twice, each in a process of its own: every recorded array is
+    bit for bit the same (the master keeps integer time and a fixed call order)."""
+    arrays = []
+    for k in range(2):
+        out = tmp_path / f"out{k}"
+        done = _cli(["run", str(REPO_ROOT / "scenarios" / f"{scenario}.toml"), "--out", str(out),
+                     "--build-dir", str(fmu_dir), "--no-progress", "--stop-time", "4"])
+        assert done.returncode == 0, done.stderr
+        arrays.append(dict(np.load(out / "results.npz")))
+    assert arrays[0].keys() == arrays[1].keys() and len(arrays[0]) >= 4
+    for key in arrays[0]:
+        assert arrays[0][key].tobytes() == arrays[1][key].tobytes(), key
