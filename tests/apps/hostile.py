@@ -18,6 +18,7 @@ from pathlib import Path
 from orchestrator.build import REPO_ROOT
 
 SINGLE = (REPO_ROOT / "scenarios" / "asm2_single.toml").read_text()
+FE_SINGLE = (REPO_ROOT / "scenarios" / "fe_single.toml").read_text()
 SEED_DESIGN = (REPO_ROOT / "catenary_model" / "fe" / "designs" / "seed.toml").read_text()
 FAMILIES = ("cli", "scenario", "design", "profile", "fmu-file", "set")
 TIMEOUT = 120  # [s] per case: the slowest case sets up an FMU and refuses within seconds
@@ -329,6 +330,12 @@ CASES: list[Case] = [
     run_set("harmonic amplitude 1e300", "catenary.z0_harmonics=7:1e300", "amplitude must be finite and at most 1000 mm"),
     run_set("z0_file missing", "catenary.z0_file=/nowhere/z0.txt", "height profile '/nowhere/z0.txt' does not exist"),
     run_set("input_interpolation 7", "pantograph.input_interpolation=7", "input_interpolation"),
+    run_set("FE speed above the wave speed", "catenary.speed=160",
+            "parameter 'v' must be in [0, 151.4) m/s, below the contact wire's wave speed", FE_SINGLE),
+    Case("set", "FE design of 10000 spans", RUN + ("--set", "catenary.design={tmp}/d.toml"),
+         "'spans' must be an integer in [1, 1000] (got 10000)",
+         {"S": FE_SINGLE, "d.toml": _design("spans = 30", "spans = 10000")}),
+    run_set("FE mesh size 0", "catenary.mesh_size=0", "mesh_size", FE_SINGLE),
 
     # -- legal but unusual: run, with a warning -----------------------------------------------
     Case("scenario", "self-loop (warning)", RUN + ("--stop-time", "0.2", "--algorithm", "jacobi"),
