@@ -43,6 +43,7 @@ _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w
 class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
+    FIXED_STEP = True  # canHandleVariableCommunicationStepSize = false: every step as long as the first
     author = "pcosim"
     description = "ASM2 catenary (string on a visco-elastic layer, Kelvin-Voigt damping) for 1 or 2 moving pantographs"
 
@@ -151,4 +152,4 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
         return True
 
 
-pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)

@@ -39,6 +39,7 @@ _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w
 class CatenaryFE(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
+    FIXED_STEP = True  # canHandleVariableCommunicationStepSize = false: every step as long as the first
     author = "pcosim"
     description = ("finite-element catenary (tensioned beams, slack droppers, HHT-alpha) for 1 or 2 "
                    "moving pantographs")
@@ -52,7 +53,8 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self._derived_for = None
 
     def exit_initialization_mode(self):
-        from catenary_model.fe import assemble, check_mesh_size, load_design
+        from catenary_model.fe import (RECOMMENDED_SPEED_RATIO, assemble, check_mesh_size, check_speed, load_design,
+                                       speed_ratio)
         try:
             self.check_parameters()
             if self.n_pantographs not in (1, 2):
@@ -64,10 +66,17 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             check_mesh_size(self.mesh_size, "parameter 'mesh_size'")
             design = load_design(self.design)
             self.fe = assemble(design, mesh_size=self.mesh_size)
+            check_speed(self.fe, self.speed, "speed")
             self._hold = hold_mode(self.input_interpolation)
         except ValueError as exc:
             self.log(str(exc), Fmi2Status.error)
             raise
+        ratio = speed_ratio(self.fe, self.speed)
+        if ratio > RECOMMENDED_SPEED_RATIO:
+            # (no percent sign: the host formats the message as a printf format)
+            self.log(f"speed {self.speed:g} m/s is {ratio:.2f} of the contact wire's wave speed "
+                     f"({self.speed / ratio:.1f} m/s); EN 50119 recommends at most {RECOMMENDED_SPEED_RATIO:g} of it",
+                     Fmi2Status.warning)
         self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs", Fmi2Status.ok)
         self._extra_state = {"t": 0.0}
         self._make(1e-3)  # factorised for 1 ms; again at the first step if that differs
@@ -138,4 +147,4 @@ for _name in DERIVED:
     setattr(CatenaryFE, _name, _derived_property(_name))
 CatenaryFE.STATE_SKIP = DERIVED  # derived from the model's state: not saved with it
 
-pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)

@@ -14,4 +14,4 @@ class Pantograph2Mass(LumpedPantographSlave):
     PARAMETERS = EN50318_PANTOGRAPH
 
 
-pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)

@@ -17,4 +17,4 @@ class Pantograph3Mass(LumpedPantographSlave):
     PARAMETERS = replace(SEED_PANTOGRAPH, F_static=SEED_UPLIFT)
 
 
-pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)

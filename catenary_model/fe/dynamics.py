@@ -49,16 +49,16 @@ class ContactLaw(Protocol):
 RECOMMENDED_SPEED_RATIO = 0.7
 
 
-def check_speed(model: FEModel, v: float) -> float:
+def check_speed(model: FEModel, v: float, name: str = "v") -> float:
     """The train speed ``v`` [m/s] if >= 0 and below the contact wire's wave speed, where a
     moving load no longer meets a wave ahead of it (the response is a shock), else
-    :class:`ParameterError`. Above :data:`RECOMMENDED_SPEED_RATIO` of it a run is legal but
-    unusual: see :func:`speed_ratio`."""
+    :class:`ParameterError` naming the parameter ``name``. Above
+    :data:`RECOMMENDED_SPEED_RATIO` of it a run is legal but unusual: see :func:`speed_ratio`."""
     v = float(v)
     c = model.design.contact_wire.wave_speed
     if not 0.0 <= v < c:
-        raise ParameterError(f"parameter 'v' must be in [0, {c:.1f}) m/s, below the contact wire's wave speed "
-                             f"sqrt(T/(rho A)) (got {v:g})")
+        raise ParameterError(f"parameter '{name}' must be in [0, {c:.1f}) m/s, below the contact wire's wave "
+                             f"speed sqrt(T/(rho A)) (got {v:g})")
     return v
 
 

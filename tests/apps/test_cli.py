@@ -89,7 +89,7 @@ BAD = [
     (["analytic", "receptance", "--speed-kmh", "300", "--freq-hz", "1", "--tension", "1e308"],
      "--tension must be at most"),
     (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--mean-force", "nan"],
-     "--mean-force must be a finite"),
+     "--mean-force must be in [0, 10000] N (got nan)"),
     (["analytic", "steady", "--speed-kmh", "300", "--harmonic", "7:3", "--fmax-hz", "0"],
      "--fmax-hz must be in"),
 ]
