@@ -121,8 +121,9 @@ def test_a_self_loop_and_an_unconnected_catenary_are_warned_about(tmp_path, fmu_
 
 
 def test_a_diverging_coupling_is_stopped(tmp_path, fmu_dir):
-    """A contact 500 times stiffer than the seed's, coupled explicitly (Jacobi) at 4 ms: the
-    coupling is unstable and the force grows without bound; the run stops at the limit."""
+    """A contact 2000 times stiffer than the seed's (1e8 N/m), coupled explicitly (Jacobi) at
+    4 ms: the coupling is unstable and the force grows without bound; the run stops at the
+    limit."""
     proc, s, out = _run(tmp_path, fmu_dir, SINGLE, "--algorithm", "jacobi", "--set", "pantograph.k_h=1e8")
     assert proc.returncode == 1, proc.stderr
     assert "instance 'pantograph': F_contact = " in proc.stderr
