@@ -23,7 +23,7 @@ from xml.etree import ElementTree as ET
 from pantograph_model.base import InputError
 
 __all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "resolve_fmus",
-           "source_files", "REPO_ROOT"]
+           "source_files", "source_digest", "REPO_ROOT"]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 FMU_SRC = REPO_ROOT / "fmus"
@@ -79,7 +79,7 @@ def _digest(spec: FmuSpec) -> str:
     return h.hexdigest()
 
 
-def _stamp(fmu: Path) -> str | None:
+def source_digest(fmu: Path) -> str | None:
     """The source digest an FMU was built from; None for a file that is no FMU of this build
     (missing, unreadable, without a stamp): it is then rebuilt."""
     try:
@@ -155,7 +155,7 @@ def build_fmu(spec: FmuSpec, out_dir: Path, force: bool = False) -> tuple[Path, 
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / f"{spec.name}.fmu"
     digest = _digest(spec)
-    if not force and target.exists() and _stamp(target) == digest:
+    if not force and target.exists() and source_digest(target) == digest:
         return target, False
     cls = _load_class(spec)
     project = [FMU_SRC / "pcosim_fmu_support.py"] + [REPO_ROOT / p for p in spec.packages]

@@ -146,6 +146,17 @@ class Scenario:
             insts[inst][var] = value
         return replace(self, instances=tuple(replace(i, parameters=insts[i.name]) for i in self.instances))
 
+    def to_dict(self) -> dict:
+        """The scenario as the data :func:`parse_scenario` reads (JSON- and TOML-able)."""
+        run = {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.run.__dict__.items()}
+        return {"title": self.title, "run": run,
+                "evaluation": {k: v for k, v in self.evaluation.__dict__.items() if v is not None},
+                "instances": [{"name": i.name, "fmu": i.fmu, "parameters": dict(i.parameters)} for i in self.instances],
+                "connections": [{"source": c.source, "target": c.target, "factor": c.factor, "offset": c.offset}
+                                for c in self.connections],
+                "pantographs": [{k: v for k, v in r.__dict__.items() if v} for r in self.pantographs],
+                "record": list(self.record)}
+
     def with_run(self, **changes) -> "Scenario":
         return replace(self, run=_check_run(replace(self.run, **changes)))
 

@@ -6,6 +6,7 @@ The parser and the dispatch to the applications:
     pcosim build [--force] [--dir DIR]         build the FMUs (only those whose sources changed)
     pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario (or an .ssp archive)
     pcosim export SCENARIO.toml --out X.ssp    the scenario as an SSP 1.0 archive with its FMUs
+    pcosim study STUDY.toml --out DIR          a sweep or Monte Carlo study (local processes or Dask)
     pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
     pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
     pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
@@ -106,6 +107,19 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--out", required=True, help="the .ssp file to write")
     _system_options(exp)
     exp.set_defaults(func=_app("cosim", "cmd_export"))
+
+    stu = sub.add_parser("study", help="a parameter sweep or Monte Carlo study of a scenario (a study TOML)")
+    stu.add_argument("study", help="study file, e.g. studies/asm2_speed_sweep.toml")
+    stu.add_argument("--out", required=True, help="output folder: cases/, cases.csv, study.json, plots")
+    stu.add_argument("--jobs", type=int, default=1, metavar="N", help="local worker processes (default 1)")
+    stu.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="run on the Dask cluster of this scheduler (e.g. tcp://host:8786)")
+    stu.add_argument("--dask-local", type=int, default=None, metavar="N",
+                     help="start a Dask LocalCluster of N worker processes and run on it")
+    stu.add_argument("--force", action="store_true", help="rerun the cases already done")
+    stu.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    stu.add_argument("--no-progress", action="store_true", help="no progress bar")
+    stu.set_defaults(func=_app("study", "cmd_study"))
 
     ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
     asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")

@@ -1,0 +1,31 @@
+"""``pcosim study STUDY.toml --out DIR``: a sweep or a Monte Carlo study of a scenario."""
+from __future__ import annotations
+
+import sys
+
+from ..study import run_study
+
+__all__ = ["cmd_study"]
+
+
+def cmd_study(a) -> int:
+    """Run the study; exit 0 when every case completed, 1 with the list of the failed ones,
+    130 after Ctrl-C (the finished cases kept)."""
+    if a.jobs < 1:
+        from pantograph_model.base import InputError
+        raise InputError(f"--jobs must be an integer >= 1 (got {a.jobs})")
+    if a.dask_local is not None and a.dask_local < 1:
+        from pantograph_model.base import InputError
+        raise InputError(f"--dask-local must be an integer >= 1 (got {a.dask_local})")
+    res = run_study(a.study, a.out, jobs=a.jobs, scheduler=a.scheduler, dask_local=a.dask_local, force=a.force,
+                    progress=False if a.no_progress else None, build_dir=a.build_dir)
+    done = sum(r["status"] == "completed" for r in res.rows)
+    print(f"{res.study.title or a.study}: {len(res.rows)} cases, {done} completed ({res.ran} run now on "
+          f"{res.workers} {res.executor} worker(s) in {res.wall_time_s:.1f} s); wrote cases.csv, study.json and "
+          f"the plots to {res.out_dir}")
+    for _, msg in res.failures:
+        print(f"pcosim: failed: {msg}", file=sys.stderr)
+    if res.interrupted:
+        print("pcosim: interrupted: the cases not started were cancelled, the finished ones kept", file=sys.stderr)
+        return 130
+    return 1 if res.failures else 0

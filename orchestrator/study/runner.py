@@ -1,0 +1,192 @@
+"""``run_study``: a study's cases run (or skipped when already done), written and tabled.
+
+Output folder::
+
+    cases/<key>/scenario.json   the resolved scenario (the FMUs named by file)
+    cases/<key>/summary.json    the case's run summary (status, statistics, settings)
+    cases/<key>/results.npz     its records
+    cases.csv                   one row per case: the values, status, wall time, statistics
+    study.json                  the study, its cases' keys, the failures
+    *.png                       each statistic against each varied quantity
+
+A case's key is the digest of its resolved scenario with its FMUs and input files named by
+the digests of their bytes: running a study again skips the cases whose folder holds a
+completed summary (``force`` reruns them). A failing case is recorded with its message and
+the others go on.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..build import resolve_fmus, source_digest
+from ..output import OutputFolder
+from .execute import DaskExecutor, ProcessExecutor, SerialExecutor, digest, make_task
+from .spec import Study, StudyError, load_study
+
+__all__ = ["run_study", "StudyResult", "STATISTICS"]
+
+#: The statistics of each pantograph in the table: column suffix -> summary key.
+STATISTICS = {"mean_N": "mean", "std_N": "std", "max_N": "max", "min_N": "min", "stat_max_N": "stat_max",
+              "stat_min_N": "stat_min", "contact_loss_pct": "contact_loss_pct", "uplift_max_m": "uplift_max_m"}
+
+
+@dataclass
+class StudyResult:
+    study: Study
+    rows: list  # one dict per case, as in cases.csv
+    failures: list  # (case, message)
+    interrupted: bool
+    out_dir: Path
+    executor: str
+    workers: int
+    wall_time_s: float
+    ran: int  # cases run now (the rest were done already)
+
+
+def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, scheduler: str | None = None,
+              dask_local: int | None = None, force: bool = False, progress: bool | None = None,
+              build_dir: str | Path | None = None) -> StudyResult:
+    """Run every case of ``study`` not done yet into ``out_dir``; returns the table.
+
+    ``jobs`` local worker processes (1: in this process), or a Dask cluster: ``scheduler`` its
+    address, ``dask_local`` the workers of a LocalCluster started here. Ctrl-C cancels the
+    cases not started and keeps those finished."""
+    st = study if isinstance(study, Study) else load_study(study)
+    cases = st.cases()
+    paths = resolve_fmus(st.base, Path(build_dir) if build_dir else None)  # built once, for every case
+    for c in cases:  # every case checked against the FMUs before any runs
+        try:
+            c.scenario.validate(paths)
+        except StudyError:
+            raise
+        except Exception as exc:
+            raise StudyError(f"case {c.index} ({_values_text(c.values)}): {exc}") from None
+    blobs: dict = {}
+    tasks, keys = [], []
+    # an FMU of this build is known by the digest of its sources (a rebuild of the same sources
+    # keeps the cases done), any other by the digest of its bytes
+    base_refs = make_task(0, st.base, paths, {})["scenario"]["instances"]
+    known_as = {i["fmu"]: source_digest(paths[i["name"]]) or i["fmu"] for i in base_refs}
+    for c in cases:
+        t = make_task(c.index, c.scenario, paths, blobs)
+        tasks.append(t)
+        ident = json.loads(json.dumps(t["scenario"], default=str))
+        for i in ident["instances"]:
+            i["fmu"] = known_as.get(i["fmu"], i["fmu"])
+        keys.append(digest(json.dumps(ident, sort_keys=True).encode())[:16])
+    out = Path(out_dir)
+    with OutputFolder(out) as folder:
+        done = {} if force else {k: s for k in set(keys) if (s := _finished(out / "cases" / k)) is not None}
+        todo = [t for t, k in zip(tasks, keys) if k not in done]
+        executor = (DaskExecutor(scheduler, dask_local) if (scheduler or dask_local) else
+                    ProcessExecutor(jobs) if jobs > 1 else SerialExecutor())
+        outcomes: dict[int, dict] = {}
+        interrupted = False
+        t0 = time.perf_counter()
+        show = sys.stderr.isatty() if progress is None else progress
+        bar = _bar(len(todo), show)
+        with executor:
+            try:
+                for o in executor.map_unordered(todo, blobs):
+                    i = o["index"]
+                    outcomes[i] = o
+                    _write_case(out / "cases" / keys[i], cases[i], tasks[i], o)
+                    bar.update(1)
+                    if o["status"] == "interrupted":
+                        raise KeyboardInterrupt
+            except KeyboardInterrupt:
+                interrupted = True
+                executor.cancel()
+        bar.close()
+        wall = time.perf_counter() - t0
+        rows, failures = [], []
+        for c, k in zip(cases, keys):
+            s = outcomes[c.index]["summary"] if c.index in outcomes else done.get(k)
+            o = outcomes.get(c.index)
+            status = (o["status"] if o else ("completed" if k in done else "not run"))
+            message = (o["message"] if o else "")
+            rows.append(_row(c, k, status, message, s, o["wall_time_s"] if o else None))
+            if status not in ("completed", "not run"):
+                failures.append((c.index, f"case {c.index} ({_values_text(c.values)}): {status}: {message}"))
+        folder.add("cases.csv", lambda p: _write_csv(p, rows))
+        info = {"title": st.title, "study_file": str(st.path) if st.path else None, "base": str(st.base_path),
+                "combine": st.combine, "varied": {v.name: list(v.values) for v in st.varied},
+                "random": {"n": st.n_random, "seed": st.seed,
+                           "parameters": [{"name": r.name, "distribution": r.distribution, **r.args}
+                                          for r in st.random]},
+                "derived": st.derived, "cases": len(cases), "ran": len(outcomes), "skipped": len(done),
+                "executor": executor.name, "workers": executor.workers, "wall_time_s": wall,
+                "interrupted": interrupted, "failures": [m for _, m in failures],
+                "keys": keys}
+        folder.add("study.json", lambda p: p.write_text(json.dumps(info, indent=2, default=float)))
+        from .plots import study_figures
+        for name, fig in study_figures(st, rows):
+            folder.add(name, fig)
+        folder.commit()
+    return StudyResult(st, rows, failures, interrupted, out, executor.name, executor.workers, wall, len(outcomes))
+
+
+def _values_text(values: dict) -> str:
+    return ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in values.items())
+
+
+def _finished(folder: Path):
+    """The summary of a completed case in ``folder``, else None."""
+    try:
+        s = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return s if s.get("status") == "completed" and (folder / "results.npz").is_file() else None
+
+
+def _write_case(folder: Path, case, task: dict, o: dict) -> None:
+    """The case's folder, written whole (its files renamed into place when all are written)."""
+    with OutputFolder(folder, "case folder") as f:
+        f.add("scenario.json", lambda p: p.write_text(json.dumps(task["scenario"], indent=2, default=str)))
+        summary = dict(o["summary"] or {"status": o["status"], "message": o["message"]})
+        summary["study_case"] = {"index": case.index, "values": case.values, "worker": o.get("worker"),
+                                 "wall_time_s": o.get("wall_time_s")}
+        summary["files"] = ["scenario.json", "summary.json"] + (["results.npz"] if o["npz"] is not None else [])
+        if o["npz"] is not None:
+            f.add("results.npz", lambda p: p.write_bytes(o["npz"]))
+        f.add("summary.json", lambda p: p.write_text(json.dumps(summary, indent=2, default=float)))
+        f.commit()
+
+
+def _row(case, key: str, status: str, message: str, summary, wall) -> dict:
+    row = {"case": case.index, "key": key, **case.values, "status": status,
+           "wall_time_s": wall if wall is not None else (summary or {}).get("wall_time_s"), "message": message}
+    for name, st in ((summary or {}).get("pantographs") or {}).items():
+        for col, k in STATISTICS.items():
+            if k in st:
+                row[f"{name}.{col}"] = st[k]
+    return row
+
+
+def _write_csv(path: Path, rows: list) -> None:
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+    def close(self):
+        pass
+
+
+def _bar(total: int, show: bool):
+    if not show or total == 0:
+        return _NoBar()
+    from tqdm import tqdm
+    return tqdm(total=total, unit="case", file=sys.stderr, mininterval=0.5)

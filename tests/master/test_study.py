@@ -1,0 +1,156 @@
+"""Studies through the real FMUs: a sweep on local processes and on a real Dask LocalCluster
+(identical numbers), resume, failure isolation, reproducible random cases, Ctrl-C and bad
+study files."""
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from orchestrator.build import REPO_ROOT, FmuSpec, build_fmu
+from orchestrator.study import load_study, run_study
+from tests.helpers import TEST_FMUS
+
+BASE = (REPO_ROOT / "scenarios" / "asm2_single.toml").read_text().replace("stop_time = 20.0 ", "stop_time = 2.0 ") \
+    .replace("start = 10.0 ", "start = 1.0 ")
+
+SWEEP = '''title = "sweep"
+base = "base.toml"
+[[vary]]
+name = "catenary.speed"
+range = { start = 250, stop = 300, step = 25, unit = "km/h" }
+[derived]
+"catenary.F_mean" = "0.00097 * (catenary.speed * 3.6)**2 + 70"
+"pantograph.F_static" = "catenary.F_mean"
+'''
+
+RANDOM = '''title = "random"
+base = "base.toml"
+[random]
+n = 5
+seed = 11
+[[random.parameters]]
+name = "pantograph.F_static"
+distribution = "truncnormal"
+mean = 157.3
+sd = 10.0
+low = 140.0
+high = 175.0
+[[random.parameters]]
+name = "catenary.speed"
+distribution = "uniform"
+low = 250.0
+high = 300.0
+unit = "km/h"
+'''
+
+
+def _study(tmp_path, text, base=BASE, name="study.toml"):
+    (tmp_path / "base.toml").write_text(base)
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _table(out):
+    with open(out / "cases.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_processes_and_a_dask_cluster_give_the_same_table(tmp_path, fmu_dir):
+    p = _study(tmp_path, SWEEP)
+    a = run_study(p, tmp_path / "procs", jobs=2, build_dir=fmu_dir, progress=False)
+    b = run_study(p, tmp_path / "dask", dask_local=2, build_dir=fmu_dir, progress=False)
+    assert (a.executor, a.workers, b.executor, b.workers) == ("processes", 2, "dask", 2)
+    ta, tb = _table(tmp_path / "procs"), _table(tmp_path / "dask")
+    assert len(ta) == 3 and all(r["status"] == "completed" for r in ta + tb)
+    stats = [c for c in ta[0] if c.startswith("pantograph.")]
+    assert len(stats) >= 7
+    for x, y in zip(ta, tb):  # the same numbers to the last digit
+        assert [x[c] for c in stats] == [y[c] for c in stats]
+    assert [float(r["catenary.speed"]) for r in ta] == pytest.approx([250 / 3.6, 275 / 3.6, 300 / 3.6])
+    assert float(ta[2]["catenary.F_mean"]) == pytest.approx(0.00097 * 300 ** 2 + 70)  # Eq. 41
+    s = json.loads((tmp_path / "dask" / "cases" / ta[0]["key"] / "summary.json").read_text())
+    assert s["instances"]["catenary"]["parameters"]["speed"] == pytest.approx(250 / 3.6)
+    assert "pcosim-worker-" in s["instances"]["catenary"]["fmu"]  # the worker's own copy of the FMU
+    assert (tmp_path / "procs" / "against_catenary_speed.png").stat().st_size > 10_000
+
+
+def test_a_study_resumes_and_isolates_failures(tmp_path, fmu_dir):
+    text = SWEEP.replace('range = { start = 250, stop = 300, step = 25, unit = "km/h" }',
+                         "values = [250.0, 275.0]\nunit = \"km/h\"") + '''
+[[vary]]
+name = "pantograph.k_h"
+values = [50000.0, -1.0]
+'''
+    p = _study(tmp_path, text)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "study", str(p), "--out", str(out),
+                           "--build-dir", str(fmu_dir), "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 1, done.stderr
+    rows = _table(out)
+    assert [r["status"] for r in rows] == ["completed", "refused", "completed", "refused"]
+    assert "parameter 'k_h' must be > 0 (got -1)" in rows[1]["message"]
+    assert done.stderr.count("pcosim: failed: case") == 2
+    again = run_study(p, out, build_dir=fmu_dir, progress=False)
+    assert again.ran == 2  # the completed cases skipped, the failed ones tried again
+    forced = run_study(p, out, build_dir=fmu_dir, progress=False, force=True)
+    assert forced.ran == 4
+    assert [r["pantograph.std_N"] for r in _table(out) if r["status"] == "completed"] == \
+        [r["pantograph.std_N"] for r in rows if r["status"] == "completed"]
+
+
+def test_random_cases_are_the_same_on_any_number_of_workers(tmp_path, fmu_dir):
+    p = _study(tmp_path, RANDOM)
+    cases = [c.values for c in load_study(p).cases()]
+    assert len(cases) == 5 and len({c["pantograph.F_static"] for c in cases}) == 5
+    assert all(140 <= c["pantograph.F_static"] <= 175 and 250 / 3.6 <= c["catenary.speed"] <= 300 / 3.6 for c in cases)
+    one = run_study(p, tmp_path / "one", jobs=1, build_dir=fmu_dir, progress=False)
+    two = run_study(p, tmp_path / "two", jobs=2, build_dir=fmu_dir, progress=False)
+    cols = ["pantograph.F_static", "catenary.speed", "pantograph.std_N"]
+    assert [[r[c] for c in cols] for r in one.rows] == [[r[c] for c in cols] for r in two.rows]
+    assert (tmp_path / "one" / "histograms.png").exists() and (tmp_path / "one" / "scatter_catenary_speed.png").exists()
+
+
+def test_ctrl_c_keeps_the_finished_cases(tmp_path, fmu_dir):
+    """The second case's pantograph sends SIGINT to its own process at t = 1 s: the study stops
+    (the third case is not run), the first case is kept, exit 130."""
+    fmu, _ = build_fmu(FmuSpec("InterruptingPantograph", str(TEST_FMUS / "pcosim_test_interrupting.py"),
+                               ("pantograph_model",)), tmp_path)
+    base = BASE.replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"')
+    p = _study(tmp_path, 'base = "base.toml"\n[[vary]]\nname = "run.stop_time"\nvalues = [0.5, 2.0, 0.6]\n', base=base)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "study", str(p), "--out", str(out),
+                           "--build-dir", str(fmu_dir), "--no-progress"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 130, done.stderr
+    assert "the finished ones kept" in done.stderr
+    assert [r["status"] for r in _table(out)] == ["completed", "interrupted", "not run"]
+
+
+@pytest.mark.parametrize("text,message", [
+    ('base = "base.toml"\n[[vary]]\nname = "catenary.sped"\nvalues = [1.0]\n',
+     "instance 'catenary' has no parameter 'sped'; its parameters are"),
+    ('base = "base.toml"\n[[vary]]\nname = "catenary.speed"\nrange = { start = 300, stop = 200, step = 10 }\n',
+     "the range from 300 to 200 in steps of 10 is empty"),
+    ('base = "base.toml"\n[[vary]]\nname = "catenary.speed"\nvalues = [300.0]\nunit = "kN"\n',
+     "unit 'kN' (force) does not convert to 'm/s' (speed)"),
+    ('base = "base.toml"\n[random]\nn = 3\nseed = 1.5\n', "[random] seed must be an integer >= 0 (got 1.5)"),
+    ('base = "base.toml"\n[random]\nn = 0\n', "[random] n must be an integer in [1, 100000] (got 0)"),
+    ('base = "nowhere.toml"\n', "base scenario 'nowhere.toml' does not exist"),
+    ('base = "base.toml"\ncolour = 1\n', "unknown key(s) ['colour']"),
+    ('base = "base.toml"\n[derived]\n"catenary.F_mean" = "__import__(\'os\')"\n', "is not allowed in an expression"),
+    ('base = "base.toml"\n[derived]\n"catenary.F_mean" = "catenary.speed * 2"\n',
+     "'catenary.speed' is not varied, drawn or derived before it"),
+    ('base = "base.toml"\n[random]\nn = 2\n[[random.parameters]]\nname = "catenary.speed"\ndistribution = "cauchy"\n',
+     "distribution must be one of"),
+    ('base = "base.toml"\n[[vary]]\nname = "run.algorithm"\nvalues = ["jacobi"]\n',
+     "'run.algorithm' is not a setting a study can vary"),
+])
+def test_bad_study_files(tmp_path, fmu_dir, text, message):
+    p = _study(tmp_path, text)
+    done = subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "study", str(p), "--out",
+                           str(tmp_path / "out"), "--build-dir", str(fmu_dir)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert message in done.stderr and not (tmp_path / "out").exists()
