@@ -55,6 +55,7 @@ def _grid(n: int):
 def _against(path: Path, study, rows, pans, name: str) -> None:
     plt = pyplot()
     others = [v.name for v in study.varied if v.name != name]
+    unit = next(v.unit for v in study.varied if v.name == name)
     stats = [(pan, s) for pan in pans for s in _stats(rows, pan)]
     nr, nc = _grid(len(stats))
     fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.2 * nr), squeeze=False)
@@ -65,14 +66,19 @@ def _against(path: Path, study, rows, pans, name: str) -> None:
         for g, rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
             rs = sorted((r for r in rs if col in r), key=lambda r: r[name])
             tag = ", ".join(f"{o} = {x:.4g}" if isinstance(x, float) else f"{o} = {x}" for o, x in zip(others, g))
-            ax.plot([r[name] for r in rs], [r[col] for r in rs], "o-", ms=3, label=tag or None)
-        ax.set_xlabel(name)
+            line, = ax.plot([r[name] for r in rs], [r[col] for r in rs], "o-", ms=3, label=tag or None)
+            ref = col.replace(".std_N", ".std_closed_form_N")
+            if ref != col and any(ref in r for r in rs):
+                ax.plot([r[name] for r in rs if ref in r], [r[ref] for r in rs if ref in r], "--",
+                        color=line.get_color(), label="closed form (Eq. 45)" if not others else None)
+        ax.set_xlabel(f"{name} [{unit}]" if unit else name)
         ax.set_ylabel(f"{pan}: {label}")
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(stats):]:
         ax.axis("off")
-    if others and len(groups) <= 8:
-        axes.flat[0].legend(fontsize=7)
+    for ax in list(axes.flat)[: len(stats)]:
+        if ax.get_legend_handles_labels()[0] and len(groups) <= 8:
+            ax.legend(fontsize=7)
     fig.suptitle(f"{study.title or 'study'}: against {name}")
     fig.tight_layout()
     fig.savefig(path, dpi=100, format="png")

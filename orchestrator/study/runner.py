@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..apps.closed_form import closed_form_sigma
 from ..build import resolve_fmus, source_digest
 from ..output import OutputFolder
 from .execute import DaskExecutor, ProcessExecutor, SerialExecutor, digest, make_task
@@ -165,6 +166,9 @@ def _row(case, key: str, status: str, message: str, summary, wall) -> dict:
         for col, k in STATISTICS.items():
             if k in st:
                 row[f"{name}.{col}"] = st[k]
+    if status == "completed":  # ASM2 cases: the closed form's sigma (Eq. 45) beside
+        for name, sigma in closed_form_sigma(case.scenario).items():
+            row[f"{name}.std_closed_form_N"] = sigma
     return row
 
 

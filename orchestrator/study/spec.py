@@ -78,6 +78,7 @@ class Varied:
 
     name: str  # 'instance.parameter' or 'run.setting'
     values: tuple
+    unit: str = ""  # of the values: the quantity's own (the FMU variable's)
 
 
 @dataclass(frozen=True)
@@ -306,7 +307,7 @@ def _varied(t: dict, i: int, where: str, base: Scenario, variables: dict) -> Var
         f = _to(t.get("unit", unit), unit, w)
         out = tuple(v if isinstance(v, (str, bool)) or (isinstance(v, int) and f == 1.0) else
                     _number(w, "values", v) * f for v in vals)
-        return Varied(name, out)
+        return Varied(name, out, unit)
     r = t["range"]
     if not isinstance(r, dict) or set(r) - {"start", "stop", "step", "unit"} or not {"start", "stop", "step"} <= set(r):
         raise StudyError(f"{w}: 'range' must be {{start, stop, step[, unit]}} (got {r!r})")
@@ -317,7 +318,7 @@ def _varied(t: dict, i: int, where: str, base: Scenario, variables: dict) -> Var
     if n > _MAX_CASES:
         raise StudyError(f"{w}: the range has {n} values: at most {_MAX_CASES}")
     f = _to(r.get("unit", t.get("unit", unit)), unit, w)
-    return Varied(name, tuple((a + k * h) * f for k in range(n)))
+    return Varied(name, tuple((a + k * h) * f for k in range(n)), unit)
 
 
 _DISTRIBUTIONS = {"normal": ("mean", "sd"), "uniform": ("low", "high"), "truncnormal": ("mean", "sd", "low", "high"),
