@@ -154,3 +154,54 @@ def test_bad_study_files(tmp_path, fmu_dir, text, message):
                           timeout=300)
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert message in done.stderr and not (tmp_path / "out").exists()
+
+
+def test_workers_elsewhere_get_everything_with_the_tasks(tmp_path, fmu_dir):
+    """A Dask scheduler and worker started as processes of their own in another folder: the
+    study's base names a height-profile file by a path relative to the client's folder; the
+    tasks carry no path of the client's, and the worker runs on its own copies of the FMUs
+    and of the file."""
+    import re
+    import time as _time
+
+    import catenary_model as cm
+    from orchestrator.study.execute import make_task
+
+    cm.write_profile(tmp_path / "z0.txt", cm.harmonic_profile(65.0, {7: 3e-3, 8: 2.5e-3j}, mean=5.3))
+    base = BASE.replace('z0_harmonics = "1:0.4:20,2:0.6:-40,3:0.3:75,7:3.0:0,8:2.5:110,14:0.5:-60,15:0.4:30"',
+                        'z0_file = "z0.txt"')
+    p = _study(tmp_path, 'base = "base.toml"\n[[vary]]\nname = "catenary.speed"\nvalues = [250.0, 300.0]\nunit = "km/h"\n',
+               base=base)
+    elsewhere = tmp_path.parent / (tmp_path.name + "-elsewhere")
+    elsewhere.mkdir()
+    sched_file = elsewhere / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--scheduler-file",
+                               str(sched_file), "--port", "0", "--no-dashboard"], cwd=elsewhere,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = _time.monotonic() + 120
+        while not sched_file.exists() and _time.monotonic() < deadline:
+            _time.sleep(0.1)  # polling for the scheduler's file, not a fixed wait
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads",
+                                       "1", "--nworkers", "1", "--no-dashboard", "--local-directory",
+                                       str(elsewhere)], cwd=elsewhere, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))
+        st = load_study(p)
+        blobs: dict = {}
+        tasks = [make_task(c.index, c.scenario, {"catenary": fmu_dir / "CatenaryASM2.fmu",
+                                                 "pantograph": fmu_dir / "Pantograph3Mass.fmu"}, blobs)
+                 for c in st.cases()]
+        assert str(tmp_path) not in json.dumps(tasks) and str(fmu_dir) not in json.dumps(tasks)
+        res = run_study(p, tmp_path / "out", scheduler=address, build_dir=fmu_dir, progress=False)
+    finally:
+        for pr in procs[::-1]:
+            pr.terminate()
+            pr.wait(timeout=60)
+    assert [r["status"] for r in res.rows] == ["completed", "completed"], res.failures
+    for r in res.rows:
+        s = json.loads((tmp_path / "out" / "cases" / r["key"] / "summary.json").read_text())
+        used = s["instances"]["catenary"]
+        assert re.search(r"pcosim-worker-\w+/\w+/CatenaryASM2\.fmu$", used["fmu"])
+        assert re.search(r"pcosim-worker-\w+/\w+/z0\.txt$", used["parameters"]["z0_file"])
+        assert not used["fmu"].startswith(str(tmp_path)) and s["study_case"]["worker"] != ""
