@@ -5,9 +5,11 @@ Same interface as `CatenaryASM2` (inputs ``F_contact_1``, ``F_contact_2``; outpu
 largest steady-arm uplift at the moment, ``uplift_1`` and ``uplift_2`` (at the steady arm
 nearest each contact point: their maxima over a run are each pantograph's maximum uplift),
 ``dropper_force_min`` and ``n_slack_droppers``. The design is a preset (seed, en50318_2002) or a
-design TOML file; the line starts in static equilibrium under ``F_mean`` at the contact
-points. The physics is ``catenary_model.fe.FEDynamics`` (HHT-alpha, slack droppers);
-this class registers variables and delegates.
+design TOML file, with random dropper length errors if ``dropper_length_sd`` > 0 (drawn from
+``dropper_seed``; they change the static configuration, ``catenary_model.fe.statics``); the
+line starts in static equilibrium under ``F_mean`` at the contact points. The physics is
+``catenary_model.fe.FEDynamics`` (HHT-alpha, slack droppers); this class registers variables
+and delegates.
 """
 from __future__ import annotations
 
@@ -15,8 +17,11 @@ import numpy as np
 from pythonfmu import Fmi2Slave
 
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
+from catenary_model.fe.design import MAX_DROPPER_LENGTH_SD
 from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, contact_parameters, hold_mode,
                                 pin_globals, register_table)
+
+_DESIGNS_OWN = -1  # a tolerance parameter at this value takes the design's
 
 _TABLE = CATENARY_INTERFACE + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
@@ -31,6 +36,11 @@ _TABLE = CATENARY_INTERFACE + [
      f"largest element length, in [{MESH_SIZE_RANGE[0]:g}, {MESH_SIZE_RANGE[1]:g}] m", DEFAULT_MESH_SIZE),
     ("input_interpolation", "parameter", "fixed", "",
      "0: forces are held over a step (FMI default); 1 or 2: they are the values at the end of the step", 0),
+    ("dropper_length_sd", "parameter", "fixed", "m",
+     f"standard deviation of the droppers' installation length errors (independent, normal), in "
+     f"[0, {MAX_DROPPER_LENGTH_SD:g}] m; -1: the design's (none in the presets)", _DESIGNS_OWN + 0.0),
+    ("dropper_seed", "parameter", "fixed", "",
+     "seed of the droppers' length errors (the same seed, the same errors), >= 0; -1: the design's", _DESIGNS_OWN),
 ]
 _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2", "uplift_max", "uplift_1", "uplift_2",
                                   "dropper_force_min", "n_slack_droppers")}
@@ -54,7 +64,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
 
     def exit_initialization_mode(self):
         from catenary_model.fe import (RECOMMENDED_SPEED_RATIO, assemble, check_mesh_size, check_speed, load_design,
-                                       speed_ratio)
+                                       speed_ratio, with_tolerances)
         try:
             self.check_parameters()
             if self.n_pantographs not in (1, 2):
@@ -64,7 +74,8 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             if not self.speed >= 0:
                 raise ValueError(f"parameter 'speed' must be >= 0 m/s (got {self.speed:g})")
             check_mesh_size(self.mesh_size, "parameter 'mesh_size'")
-            design = load_design(self.design)
+            design = with_tolerances(load_design(self.design), *(
+                None if v == _DESIGNS_OWN else v for v in (self.dropper_length_sd, self.dropper_seed)))
             self.fe = assemble(design, mesh_size=self.mesh_size)
             check_speed(self.fe, self.speed, "speed")
             self._hold = hold_mode(self.input_interpolation)
@@ -77,7 +88,10 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             self.log(f"speed {self.speed:g} m/s is {ratio:.2f} of the contact wire's wave speed "
                      f"({self.speed / ratio:.1f} m/s); EN 50119 recommends at most {RECOMMENDED_SPEED_RATIO:g} of it",
                      Fmi2Status.warning)
-        self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs", Fmi2Status.ok)
+        tol = design.tolerances
+        errors = (f", dropper length errors of sd {tol.dropper_length_sd:g} m (seed {tol.dropper_seed})"
+                  if tol.dropper_length_sd > 0 else "")
+        self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs{errors}", Fmi2Status.ok)
         self._extra_state = {"t": 0.0}
         self._make(1e-3)  # factorised for 1 ms; again at the first step if that differs
         self._write(self.model.positions(0.0), self.model.outputs())

@@ -1,9 +1,11 @@
 """The finite-element catenary.
 
 - :mod:`.design` -- catenary designs: typed SI data loaded from TOML (presets in ``designs/``),
-  and the size limits of the model (:data:`MAX_SPANS`, :data:`MAX_DOFS`);
+  their installation tolerances (:func:`with_tolerances`), and the size limits of the model
+  (:data:`MAX_SPANS`, :data:`MAX_DOFS`);
 - :mod:`.elements` -- the Hermite beam element (shape functions, matrices) and the mesh;
-- :mod:`.statics` -- the static initial configuration under gravity (dropper lengths, z0);
+- :mod:`.statics` -- the static initial configuration under gravity (dropper lengths, z0),
+  with the droppers' length errors;
 - :mod:`.assembly` -- K and M about it, and the static vertical stiffness k_z;
 - :mod:`.harmonic` -- harmonic responses and the wavelength analysis at v = 0;
 - :mod:`.banded` -- the banded Cholesky factor the dynamics solve with;
@@ -11,16 +13,17 @@
 - :mod:`.monolithic` -- the catenary and lumped pantographs in one implicit system.
 """
 from .assembly import FEModel, assemble, span_nodes, span_stiffness, vertical_stiffness
-from .design import (DESIGN_DIR, MAX_DOFS, MAX_SPANS, PRESETS, CatenaryDesign, DesignError, check_size,
-                     design_from_dict, estimated_dofs, load_design)
+from .design import (DESIGN_DIR, MAX_DOFS, MAX_SPANS, PRESETS, CatenaryDesign, DesignError, Tolerances, check_size,
+                     design_from_dict, estimated_dofs, load_design, with_tolerances)
 from .dynamics import RECOMMENDED_SPEED_RATIO, ContactLaw, FEDynamics, check_speed, speed_ratio
 from .hht import HHT_PAPER
 from .elements import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, check_mesh_size
 from .harmonic import contact_field, dominant_wavelength, harmonic_response, windowed_dft
 from .monolithic import FEMonolithic
-from .statics import InitialConfiguration, initial_configuration
+from .statics import InitialConfiguration, dropper_length_errors, initial_configuration
 
 __all__ = ["CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR",
+           "Tolerances", "with_tolerances", "dropper_length_errors",
            "MAX_SPANS", "MAX_DOFS", "estimated_dofs", "check_size",
            "DEFAULT_MESH_SIZE", "MESH_SIZE_RANGE", "check_mesh_size",
            "InitialConfiguration", "initial_configuration", "FEModel", "assemble", "vertical_stiffness",

@@ -2,14 +2,17 @@
 
 A design file describes the line: spans and dropper positions, the wires with their
 sections, materials and tensions, stitch wires, steady arms, clamps, supports, heights,
-pre-sag and damping. Presets live in ``catenary_model/fe/designs/`` (``seed``,
-``uniform_string``, ``en50318_2002``); :func:`load_design` takes a preset name or a path.
-Every value is checked; errors name the key, the value and the valid range.
+pre-sag and damping, and optionally the installation tolerances (random dropper length
+errors, :class:`Tolerances`). Presets live in ``catenary_model/fe/designs/`` (``seed``,
+``uniform_string``, ``en50318_2002``); :func:`load_design` takes a preset name or a path,
+:func:`with_tolerances` gives a copy with other tolerances. Every value is checked; errors
+name the key, the value and the valid range.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import numbers
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from pantograph_model.base import ParameterError, read_toml
@@ -17,9 +20,9 @@ from pantograph_model.base import ParameterError, read_toml
 from .elements import element_count
 
 
-__all__ = ["WireSection", "Droppers", "StitchWire", "SteadyArm", "Foundation", "Damping",
-           "CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR",
-           "MAX_SPANS", "MAX_DOFS", "estimated_dofs", "check_size"]
+__all__ = ["WireSection", "Droppers", "StitchWire", "SteadyArm", "Foundation", "Damping", "Tolerances",
+           "CatenaryDesign", "DesignError", "load_design", "design_from_dict", "with_tolerances", "PRESETS",
+           "DESIGN_DIR", "MAX_SPANS", "MAX_DOFS", "MAX_DROPPER_LENGTH_SD", "estimated_dofs", "check_size"]
 
 DESIGN_DIR = Path(__file__).resolve().parent / "designs"
 PRESETS = ("seed", "uniform_string", "en50318_2002")
@@ -37,6 +40,10 @@ MAX_SPANS = 1000
 #: 24 GiB, and MAX_SPANS spans of the seed line fit at the default mesh size (finer meshes
 #: allow fewer spans). benchmarks/fe_assembly.py gives the measured times and memory.
 MAX_DOFS = 2_000_000
+
+#: Largest standard deviation of the droppers' length errors a design takes [m] (installation
+#: tolerances are some millimetres; the statics refuse errors that make a dropper slack).
+MAX_DROPPER_LENGTH_SD = 0.05
 
 
 class DesignError(ParameterError):
@@ -131,6 +138,16 @@ class Damping:
 
 
 @dataclass(frozen=True)
+class Tolerances:
+    """Installation tolerances: every dropper is cut to its designed length plus an error,
+    independent from dropper to dropper, normal with standard deviation ``dropper_length_sd``;
+    the errors follow from ``dropper_seed`` alone (``statics.dropper_length_errors``)."""
+
+    dropper_length_sd: float = 0.0  # [m], in [0, MAX_DROPPER_LENGTH_SD]; 0: every dropper as designed
+    dropper_seed: int = 0  # seed of the random errors, >= 0
+
+
+@dataclass(frozen=True)
 class CatenaryDesign:
     """A catenary line: geometry, wires, droppers and their supports (SI units).
 
@@ -152,6 +169,7 @@ class CatenaryDesign:
     foundation: Foundation | None = None
     messenger_support_stiffness: float = math.inf  # vertical [N/m]; inf: fixed
     damping: Damping = field(default_factory=Damping)
+    tolerances: Tolerances = field(default_factory=Tolerances)
     provenance: dict = field(default_factory=dict, compare=False)
 
     @property
@@ -172,7 +190,7 @@ class CatenaryDesign:
 
 _TOP = {"name", "spans", "span_length", "contact_wire_height", "presag", "system_height",
         "contact_wire", "messenger", "droppers", "stitch_wire", "steady_arm", "foundation",
-        "supports", "damping", "provenance"}
+        "supports", "damping", "tolerances", "provenance"}
 
 
 def _unknown(where: str, t: dict, valid) -> None:
@@ -187,6 +205,31 @@ def _require(where: str, t: dict, keys) -> None:
     missing = [k for k in keys if k not in t]
     if missing:
         raise DesignError(f"{where}: missing {missing}")
+
+
+def _tolerances(where: str, sd, seed, has_droppers: bool) -> Tolerances:
+    """Checked :class:`Tolerances`: sd a number in [0, MAX_DROPPER_LENGTH_SD] m (0 without
+    droppers), seed an integer >= 0."""
+    sd = _num(where, "dropper_length_sd", sd)
+    if not 0.0 <= sd <= MAX_DROPPER_LENGTH_SD:
+        raise DesignError(f"{where}: 'dropper_length_sd' must be in [0, {MAX_DROPPER_LENGTH_SD:g}] m (got {sd:g})")
+    if sd > 0 and not has_droppers:
+        raise DesignError(f"{where}: 'dropper_length_sd' must be 0 for a line without droppers (got {sd:g} m)")
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise DesignError(f"{where}: 'dropper_seed' must be an integer >= 0 (got {seed!r})")
+    return Tolerances(sd, int(seed))
+
+
+def with_tolerances(design: CatenaryDesign, dropper_length_sd: float | None = None,
+                    dropper_seed: int | None = None) -> CatenaryDesign:
+    """A copy of ``design`` with these installation tolerances (None: keep the design's),
+    checked as in a design file: ``dropper_length_sd`` in [0, MAX_DROPPER_LENGTH_SD] m,
+    ``dropper_seed`` an integer >= 0."""
+    t = design.tolerances
+    sd = t.dropper_length_sd if dropper_length_sd is None else dropper_length_sd
+    seed = t.dropper_seed if dropper_seed is None else dropper_seed
+    new = _tolerances(f"design '{design.name}'", sd, seed, design.droppers is not None)
+    return replace(design, tolerances=new)
 
 
 def design_from_dict(d: dict, where: str = "design") -> CatenaryDesign:
@@ -286,10 +329,14 @@ def design_from_dict(d: dict, where: str = "design") -> CatenaryDesign:
     _unknown(f"{where} [damping]", dm, {"alpha", "beta"})
     damping = Damping(_num(f"{where} [damping]", "alpha", dm.get("alpha", 0.0125), nonnegative=True),
                       _num(f"{where} [damping]", "beta", dm.get("beta", 1e-4), nonnegative=True))
+    tl = d.get("tolerances", {})
+    _unknown(f"{where} [tolerances]", tl, {"dropper_length_sd", "dropper_seed"})
+    tol = _tolerances(f"{where} [tolerances]", tl.get("dropper_length_sd", 0.0), tl.get("dropper_seed", 0),
+                      drop is not None)
     return CatenaryDesign(name=str(d["name"]), spans=spans, span_length=L, contact_wire=cw,
                           contact_wire_height=h, presag=presag, system_height=sys_h, messenger=mess,
                           droppers=drop, stitch_wire=stitch, steady_arm=steady, foundation=found,
-                          messenger_support_stiffness=ks, damping=damping,
+                          messenger_support_stiffness=ks, damping=damping, tolerances=tol,
                           provenance=dict(d.get("provenance", {})))
 
 

@@ -10,13 +10,24 @@ bending and geometric stiffness) under gravity:
 2. the stitch wires (tensioned strings fixed at the support, attached to the messenger at
    their ends) carrying the droppers within them, and the messenger (fixed at the
    supports) carrying the other droppers and the stitch wires' end loads;
-3. the dropper lengths = the height of what carries them minus the contact wire's.
+3. the dropper lengths = the height of what carries them minus the contact wire's;
+4. with installation errors of the dropper lengths (the design's ``tolerances``, or given):
+   each dropper is cut to the length that gives step 3's length under step 3's tension,
+   plus its error, so the contact-wire heights at the droppers are no longer imposed: they
+   follow from the statics. The supports stay as in 1-2 (the steady arms, the messenger and
+   the stitch wires at their design heights there). The wires, joined by the droppers as
+   elastic bars whose rest lengths are longer by the errors, take the static response to the
+   errors (:func:`length_error_response`), added to the configuration of 1-3: the statics
+   are linear, so the sum is the equilibrium with the erroneous lengths (each bar's stiffness
+   EA / length taken at its erroneous length). Every dropper's tension changes,
+   the contact wire, the messenger and the stitch wires move at every dropper; errors that
+   would slacken a dropper (tension only) are refused. Without errors nothing is added.
 
 Returns the wires' shapes, every dropper's length and static tension, and z0(x) over a span.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -28,7 +39,10 @@ from .design import G, CatenaryDesign, DesignError, check_size
 from .elements import (DEFAULT_MESH_SIZE, LineMesh, beam_load, beam_stiffness, element_triplets, hermite,
                        interpolate, mesh_lines, node_index)
 
-__all__ = ["TensionedBeam", "InitialConfiguration", "initial_configuration", "StitchWires", "stitch_wires"]
+__all__ = ["TensionedBeam", "InitialConfiguration", "initial_configuration", "StitchWires", "stitch_wires",
+           "dropper_length_errors", "length_error_response"]
+
+_BAR = np.array([[1.0, -1.0], [-1.0, 1.0]])  # a bar between two dofs, per unit stiffness
 
 
 def _complement(n: int, fixed: np.ndarray) -> np.ndarray:
@@ -123,6 +137,8 @@ class InitialConfiguration:
     span_length: float
     span_index: int  # the span whose height is given as z0 (the middle one)
     stitch_shapes: tuple = ()  # (x, z) arrays of every stitch wire [m]
+    dropper_length_error: np.ndarray = field(default_factory=lambda: np.zeros(0))  # installation error of
+    # each dropper's length [m] (> 0: longer than designed; zeros: as designed)
 
     def contact_height(self, xq) -> np.ndarray:
         """Contact-wire height at positions xq [m]: the elements' own cubic (Hermite) shapes."""
@@ -218,9 +234,85 @@ def stitch_wires(design: CatenaryDesign, supports: np.ndarray, dpos: np.ndarray,
                        dropper_node=dropper_node)
 
 
-def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MESH_SIZE) -> InitialConfiguration:
+def dropper_length_errors(design: CatenaryDesign) -> np.ndarray:
+    """Each dropper's installation length error [m] (> 0: longer than designed), in the order
+    of ``InitialConfiguration.dropper_x`` (span after span): ``dropper_length_sd`` times
+    independent standard normal draws of numpy's default generator (PCG64) seeded with
+    ``dropper_seed`` (``design.tolerances``). The seed alone fixes them (at another sd they
+    scale with it); zeros at sd = 0."""
+    t = design.tolerances
+    n = design.spans * design.dropper_count
+    if t.dropper_length_sd == 0.0:
+        return np.zeros(n)
+    return t.dropper_length_sd * np.random.default_rng(t.dropper_seed).standard_normal(n)
+
+
+def length_error_response(wires, fixed, ties, bars, k, e):
+    """Linear static response of tensioned wires joined by droppers to the droppers' length
+    errors: displacements of every dof [m] and the change of every dropper's tension [N].
+
+    ``wires``: :class:`TensionedBeam` s, their dofs (w, w' node after node) numbered one wire
+    after another; ``fixed``: dofs held (zero displacement); ``ties``: (dofs, to), each of
+    ``dofs`` moves with the dof in ``to`` (not held, not fixed); ``bars``: (n, 2) the dofs of
+    every dropper's lower and upper end, ``k`` (n,) its axial stiffness [N/m], ``e`` (n,) its
+    length error [m]. A dropper longer by e is a bar of rest length longer by e: its energy
+    k (u_up - u_low - e)^2 / 2 adds k [[1, -1], [-1, 1]] to K and the loads -k e at the lower
+    end, +k e at the upper; its tension changes by k (u_up - u_low - e). The wires' own loads
+    are balanced by the configuration the response is added to.
+    """
+    K = sp.block_diag([b.assemble()[0] for b in wires], format="coo")
+    n = K.shape[0]
+    xd = np.concatenate([np.repeat(np.asarray(b.x, dtype=float), 2) for b in wires])
+    tied, to_dof = (np.asarray(a, dtype=np.int64) for a in ties)
+    to = np.arange(n)
+    to[tied] = to_dof
+    bars = np.asarray(bars, dtype=np.int64)
+    rb, cb, vb = element_triplets(bars, k[:, None, None] * _BAR)
+    rows, cols = to[np.concatenate([K.row, rb])], to[np.concatenate([K.col, cb])]
+    A = sp.coo_matrix((np.concatenate([K.data, vb]), (rows, cols)), shape=(n, n)).tocsr()
+    f = (np.bincount(to[bars[:, 0]], weights=-k * e, minlength=n)
+         + np.bincount(to[bars[:, 1]], weights=k * e, minlength=n))
+    free = _complement(n, np.concatenate([np.asarray(fixed, dtype=np.int64), tied]))
+    free = free[np.argsort(xd[free], kind="stable")]  # along the line: a narrow band
+    u = np.zeros(n)
+    u[free] = BandedCholesky(A[free][:, free]).solve(f[free])
+    u[tied] = u[to_dof]
+    return u, k * (u[bars[:, 1]] - u[bars[:, 0]] - e)
+
+
+def _checked_errors(design: CatenaryDesign, length_errors, n: int) -> np.ndarray:
+    """The design's errors (None) or the given ones, one finite value [m] per dropper."""
+    if length_errors is None:
+        return dropper_length_errors(design)
+    e = np.asarray(length_errors, dtype=float)
+    if e.shape != (n,) or not np.all(np.isfinite(e)):
+        raise DesignError(f"design '{design.name}': 'length_errors' must be {n} finite lengths [m], one per "
+                          f"dropper (got shape {e.shape})")
+    return e
+
+
+def _check_droppers(design: CatenaryDesign, dpos, length, tension, e=None, source: str = "") -> None:
+    """Every dropper longer than 0 and in tension, else DesignError naming the first that is
+    not; with length errors ``e`` (from ``source``) the message gives the dropper's error."""
+    def fail(j: int, what: str, reason: str):
+        if e is not None:
+            reason = f"its length error of {e[j]:+.4f} m is too large for this line{source}"
+        raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would {what}: {reason}")
+    if np.any(length <= 0):
+        j = int(np.argmin(length))
+        fail(j, f"have length {length[j]:.3f} m", "the messenger lies below the contact wire there")
+    if np.any(tension <= 0):
+        j = int(np.argmin(tension))
+        fail(j, f"go slack (tension {tension[j]:.1f} N)" if e is not None else f"push ({tension[j]:.1f} N)",
+             "the design heights cannot be held by droppers")
+
+
+def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MESH_SIZE,
+                          length_errors=None) -> InitialConfiguration:
     """Solve the static initial configuration (see the module docstring) on a mesh of
-    element length <= ``mesh_size`` [m]."""
+    element length <= ``mesh_size`` [m]. ``length_errors``: each dropper's installation
+    length error [m] (> 0: longer), in the order of ``dropper_x``; None: the design's
+    (:func:`dropper_length_errors`, zeros without tolerances)."""
     if design.messenger is None or design.droppers is None:
         raise DesignError(f"design '{design.name}' has no messenger and droppers: its contact wire "
                           "rests on a foundation and needs no initial configuration")
@@ -279,6 +371,7 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MES
         tied_m = s_tied = np.zeros(0, dtype=np.int64)
     z_end = np.full(tied_m.size, top)
     m_nodes = np.concatenate([i_drop[direct], tied_m])
+    w_s = None  # no stitch wires
     for _ in range(100):
         m_loads = -hang[direct]
         if sw is not None:
@@ -295,24 +388,60 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MES
     else:
         raise DesignError(f"design '{design.name}': the stitch wires and the messenger do not settle "
                           "to one static shape")
-    z_carrier = np.empty(dpos.size)
-    z_carrier[direct] = w_m[i_drop[direct]]
+
+    def carrier_height(w_m, w_s):
+        z = np.empty(dpos.size)
+        z[direct] = w_m[i_drop[direct]]
+        if sw is not None:
+            z[carried] = w_s[sw.dropper_node[carried]]
+        return z
+
+    length = carrier_height(w_m, w_s) - z_design
+    tension = F_drop + 0.5 * w_dropper
+    _check_droppers(design, dpos, length, tension)
+    e = _checked_errors(design, length_errors, dpos.size)
+    if np.any(e != 0.0):
+        # 4. the droppers cut to these lengths plus the errors (as bars of that rest length; an
+        #    explicit stiffness is the bar's own): the wires joined by them respond
+        dr = design.droppers
+        k = np.full(dpos.size, dr.stiffness) if dr.stiffness else dr.EA / (length + e)
+        stitch_part = None if sw is None else (sb, sw, np.setdiff1d(s_fixed, tied), tied, tied_m)
+        u_c, u_m, u_s, dT = _joined_response(beam, mb, stitch_part, i_sup, i_drop, carried, k, e)
+        support_force = support_force + beam.assemble()[0][2 * i_sup] @ u_c
+        w_c, slope_c, w_m = w_c + u_c[0::2], slope_c + u_c[1::2], w_m + u_m[0::2]
+        if sw is not None:
+            w_s = w_s + u_s[0::2]
+        length = carrier_height(w_m, w_s) - w_c[i_drop]
+        tension = tension + dT
+        t = design.tolerances
+        source = (f" ('dropper_length_sd' = {t.dropper_length_sd:g} m, 'dropper_seed' = {t.dropper_seed})"
+                  if length_errors is None else " (the 'length_errors' given)")
+        _check_droppers(design, dpos, length, tension, e, source)
     stitch_xz = ()
     if sw is not None:
-        z_carrier[carried] = w_s[sw.dropper_node[carried]]
         cuts = np.flatnonzero(~sw.mesh.joined) + 1
         stitch_xz = tuple(zip(np.split(sw.mesh.x, cuts), np.split(w_s, cuts)))
-    length = z_carrier - z_design
-    tension = F_drop + 0.5 * w_dropper
-    if np.any(length <= 0):
-        j = int(np.argmin(length))
-        raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would have length "
-                          f"{length[j]:.3f} m: the messenger lies below the contact wire there")
-    if np.any(tension <= 0):
-        j = int(np.argmin(tension))
-        raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would push "
-                          f"({tension[j]:.1f} N): the design heights cannot be held by droppers")
     return InitialConfiguration(x=x, z_contact=w_c, slope_contact=slope_c, z_messenger=w_m, dropper_x=dpos,
                                 dropper_length=length, dropper_tension=tension, support_force=support_force,
                                 support_x=supports, span_length=L, span_index=n_sp // 2,
-                                stitch_shapes=stitch_xz)
+                                stitch_shapes=stitch_xz, dropper_length_error=e)
+
+
+def _joined_response(contact: TensionedBeam, messenger: TensionedBeam, stitch, i_sup, i_drop, carried, k, e):
+    """:func:`length_error_response` of the contact wire, the messenger and the stitch wires
+    (``stitch``: None, or (their beam, StitchWires, the nodes held, the nodes tied to the
+    messenger, the messenger's nodes there)), held at the supports as in the statics: the
+    displacements (w, w' per node) of each wire (None for no stitch wires) and each dropper's
+    change of tension."""
+    n_c = 2 * contact.x.size
+    wires, fixed = [contact, messenger], [2 * i_sup, n_c + 2 * i_sup]
+    upper = n_c + 2 * np.asarray(i_drop)
+    ties = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    if stitch is not None:
+        sb, sw, held, tied, tied_m = stitch
+        wires.append(sb)
+        fixed.append(2 * n_c + 2 * held)
+        ties = (2 * n_c + 2 * tied, n_c + 2 * tied_m)
+        upper[carried] = 2 * n_c + 2 * sw.dropper_node[carried]
+    u, dT = length_error_response(wires, np.concatenate(fixed), ties, np.column_stack([2 * i_drop, upper]), k, e)
+    return u[:n_c], u[n_c:2 * n_c], (u[2 * n_c:] if stitch is not None else None), dT

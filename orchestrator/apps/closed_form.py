@@ -9,7 +9,7 @@ from pantograph_model import LumpedPantograph, PantographParameters
 
 from ..stats import harmonics_of_record
 
-__all__ = ["scenario_profile", "compare", "closed_form_sigma"]
+__all__ = ["scenario_profile", "compare", "closed_form_sigma", "closed_form_columns"]
 
 
 def scenario_profile(sc) -> cm.HeightProfile:
@@ -51,7 +51,6 @@ def closed_form_sigma(sc) -> dict:
     """{pantograph: sigma [N]} of the closed form (Eq. 45) for a scenario of the
     ``CatenaryASM2`` FMU with ``z0_harmonics`` and pcosim's lumped pantographs, with the
     scenario's string, speed and pantograph parameters; {} for any other scenario."""
-    from ..build import FMU_SPECS
     try:
         cat = sc.instance("catenary")
     except Exception:
@@ -64,8 +63,7 @@ def closed_form_sigma(sc) -> dict:
     if not pans or any(i.fmu not in _PANTOGRAPH_FMUS for i in pans) or len({i.fmu for i in pans}) > 1:
         return {}
     n = _PANTOGRAPH_FMUS[pans[0].fmu]
-    spec = FMU_SPECS[pans[0].fmu]
-    defaults = _default_pantograph(spec.name).to_dict()
+    defaults = _default_pantograph(pans[0].fmu).to_dict()
     q = pans[0].parameters
     if any(q != i.parameters for i in pans[1:]):
         return {}
@@ -84,3 +82,9 @@ def closed_form_sigma(sc) -> dict:
 def _default_pantograph(fmu_name: str) -> PantographParameters:
     from pantograph_model import EN50318_PANTOGRAPH, SEED_PANTOGRAPH
     return SEED_PANTOGRAPH if fmu_name == "Pantograph3Mass" else EN50318_PANTOGRAPH
+
+
+def closed_form_columns(sc) -> dict:
+    """A study's extra columns for a case: each pantograph's closed-form sigma, as
+    '<pantograph>.std_closed_form_N' ({} where the closed form does not apply)."""
+    return {f"{name}.std_closed_form_N": sigma for name, sigma in closed_form_sigma(sc).items()}

@@ -4,12 +4,13 @@ from __future__ import annotations
 import sys
 
 from ..study import run_study
+from .closed_form import closed_form_columns
 
 __all__ = ["cmd_study"]
 
 
 def cmd_study(a) -> int:
-    """Run the study; exit 0 when every case completed, 1 with the list of the failed ones,
+    """Run the study (ASM2 cases with the closed form's sigma beside); exit 0 when every case completed, 1 with the list of the failed ones,
     130 after Ctrl-C (the finished cases kept)."""
     if a.jobs < 1:
         from pantograph_model.base import InputError
@@ -18,7 +19,8 @@ def cmd_study(a) -> int:
         from pantograph_model.base import InputError
         raise InputError(f"--dask-local must be an integer >= 1 (got {a.dask_local})")
     res = run_study(a.study, a.out, jobs=a.jobs, scheduler=a.scheduler, dask_local=a.dask_local, force=a.force,
-                    progress=False if a.no_progress else None, build_dir=a.build_dir)
+                    progress=False if a.no_progress else None, build_dir=a.build_dir,
+                    case_columns=closed_form_columns)
     done = sum(r["status"] == "completed" for r in res.rows)
     print(f"{res.study.title or a.study}: {len(res.rows)} cases, {done} completed ({res.ran} run now on "
           f"{res.workers} {res.executor} worker(s) in {res.wall_time_s:.1f} s); wrote cases.csv, study.json and "

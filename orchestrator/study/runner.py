@@ -23,7 +23,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..apps.closed_form import closed_form_sigma
 from ..build import resolve_fmus, source_digest
 from ..output import OutputFolder
 from .execute import DaskExecutor, ProcessExecutor, SerialExecutor, digest, make_task
@@ -51,12 +50,14 @@ class StudyResult:
 
 def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, scheduler: str | None = None,
               dask_local: int | None = None, force: bool = False, progress: bool | None = None,
-              build_dir: str | Path | None = None) -> StudyResult:
+              build_dir: str | Path | None = None, case_columns=None) -> StudyResult:
     """Run every case of ``study`` not done yet into ``out_dir``; returns the table.
 
     ``jobs`` local worker processes (1: in this process), or a Dask cluster: ``scheduler`` its
-    address, ``dask_local`` the workers of a LocalCluster started here. Ctrl-C cancels the
-    cases not started and keeps those finished."""
+    address, ``dask_local`` the workers of a LocalCluster started here. ``case_columns``:
+    a function of a completed case's scenario giving further columns of its row (e.g. a
+    closed form beside the co-simulation). Ctrl-C cancels the cases not started and keeps
+    those finished."""
     st = study if isinstance(study, Study) else load_study(study)
     cases = st.cases()
     paths = resolve_fmus(st.base, Path(build_dir) if build_dir else None)  # built once, for every case
@@ -111,7 +112,7 @@ def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, sch
             o = outcomes.get(c.index)
             status = (o["status"] if o else ("completed" if k in done else "not run"))
             message = (o["message"] if o else "")
-            rows.append(_row(c, k, status, message, s, o["wall_time_s"] if o else None))
+            rows.append(_row(c, k, status, message, s, o["wall_time_s"] if o else None, case_columns))
             if status not in ("completed", "not run"):
                 failures.append((c.index, f"case {c.index} ({_values_text(c.values)}): {status}: {message}"))
         folder.add("cases.csv", lambda p: _write_csv(p, rows))
@@ -159,16 +160,15 @@ def _write_case(folder: Path, case, task: dict, o: dict) -> None:
         f.commit()
 
 
-def _row(case, key: str, status: str, message: str, summary, wall) -> dict:
+def _row(case, key: str, status: str, message: str, summary, wall, case_columns=None) -> dict:
     row = {"case": case.index, "key": key, **case.values, "status": status,
            "wall_time_s": wall if wall is not None else (summary or {}).get("wall_time_s"), "message": message}
     for name, st in ((summary or {}).get("pantographs") or {}).items():
         for col, k in STATISTICS.items():
             if k in st:
                 row[f"{name}.{col}"] = st[k]
-    if status == "completed":  # ASM2 cases: the closed form's sigma (Eq. 45) beside
-        for name, sigma in closed_form_sigma(case.scenario).items():
-            row[f"{name}.std_closed_form_N"] = sigma
+    if status == "completed" and case_columns is not None:
+        row.update(case_columns(case.scenario))
     return row
 
 
