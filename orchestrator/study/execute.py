@@ -9,8 +9,10 @@ to write. A worker runs one case at a time.
 """
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
+import shutil
 import tempfile
 import threading
 import time
@@ -69,8 +71,9 @@ def run_task(task: dict, blobs: dict) -> dict:
     from ..scenario import parse_scenario
     global _ROOT
     with _LOCK:
-        if _ROOT is None:
+        if _ROOT is None:  # this worker's copies of the FMUs and files, removed when it ends
             _ROOT = Path(tempfile.mkdtemp(prefix="pcosim-worker-"))
+            atexit.register(shutil.rmtree, _ROOT, True)
         data = dict(task["scenario"])
         data["instances"] = [dict(i, parameters=dict(i["parameters"])) for i in data["instances"]]
         for inst in data["instances"]:

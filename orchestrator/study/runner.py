@@ -23,6 +23,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from pantograph_model.base import InputError
+
 from ..build import resolve_fmus, source_digest
 from ..output import OutputFolder
 from .execute import DaskExecutor, ProcessExecutor, SerialExecutor, digest, make_task
@@ -64,9 +66,7 @@ def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, sch
     for c in cases:  # every case checked against the FMUs before any runs
         try:
             c.scenario.validate(paths)
-        except StudyError:
-            raise
-        except Exception as exc:
+        except InputError as exc:
             raise StudyError(f"case {c.index} ({_values_text(c.values)}): {exc}") from None
     blobs: dict = {}
     tasks, keys = [], []
