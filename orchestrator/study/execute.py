@@ -128,8 +128,10 @@ class SerialExecutor(Executor):
 
 
 def _init_worker(blobs):
+    """A local worker's start: the FMUs' and files' bytes kept, the run's modules imported."""
     global _BLOBS
     _BLOBS = blobs
+    from .. import run  # noqa: F401 - imported while the other worker starts too
 
 
 def _run_in_process(task):
