@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import atexit
 import hashlib
+import importlib
 import os
 import shutil
 import tempfile
@@ -131,7 +132,7 @@ def _init_worker(blobs):
     """A local worker's start: the FMUs' and files' bytes kept, the run's modules imported."""
     global _BLOBS
     _BLOBS = blobs
-    from .. import run  # noqa: F401 - imported while the other worker starts too
+    importlib.import_module("orchestrator.run")  # imported while the other worker starts too
 
 
 def _run_in_process(task):

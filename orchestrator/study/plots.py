@@ -47,22 +47,32 @@ def _safe(name: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in name)
 
 
-def _grid(n: int):
-    cols = min(3, n)
-    return math.ceil(n / cols), cols
+def _panels(rows, pans):
+    """A figure with one panel per (pantograph, statistic) shown: (plt, fig, [(ax, pan, (col, label))])."""
+    plt = pyplot()
+    stats = [(pan, s) for pan in pans for s in _stats(rows, pan)]
+    nc = min(3, len(stats))
+    nr = math.ceil(len(stats) / nc)
+    fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.2 * nr), squeeze=False)
+    for ax in list(axes.flat)[len(stats):]:
+        ax.axis("off")
+    return plt, fig, [(ax, pan, st) for ax, (pan, st) in zip(axes.flat, stats)]
+
+
+def _save(plt, fig, path: Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=100, format="png")
+    plt.close(fig)
 
 
 def _against(path: Path, study, rows, pans, name: str) -> None:
-    plt = pyplot()
     others = [v.name for v in study.varied if v.name != name]
     unit = next(v.unit for v in study.varied if v.name == name)
-    stats = [(pan, s) for pan in pans for s in _stats(rows, pan)]
-    nr, nc = _grid(len(stats))
-    fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.2 * nr), squeeze=False)
+    plt, fig, panels = _panels(rows, pans)
     groups: dict = {}
     for r in rows:
         groups.setdefault(tuple(r.get(o) for o in others), []).append(r)
-    for ax, (pan, (col, label)) in zip(axes.flat, stats):
+    for ax, pan, (col, label) in panels:
         for g, rs in sorted(groups.items(), key=lambda kv: str(kv[0])):
             rs = sorted((r for r in rs if col in r), key=lambda r: r[name])
             tag = ", ".join(f"{o} = {x:.4g}" if isinstance(x, float) else f"{o} = {x}" for o, x in zip(others, g))
@@ -74,23 +84,15 @@ def _against(path: Path, study, rows, pans, name: str) -> None:
         ax.set_xlabel(f"{name} [{unit}]" if unit else name)
         ax.set_ylabel(f"{pan}: {label}")
         ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(stats):]:
-        ax.axis("off")
-    for ax in list(axes.flat)[: len(stats)]:
         if ax.get_legend_handles_labels()[0] and len(groups) <= 8:
             ax.legend(fontsize=7)
     fig.suptitle(f"{study.title or 'study'}: against {name}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def _histograms(path: Path, rows, pans) -> None:
-    plt = pyplot()
-    stats = [(pan, s) for pan in pans for s in _stats(rows, pan)]
-    nr, nc = _grid(len(stats))
-    fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.2 * nr), squeeze=False)
-    for ax, (pan, (col, label)) in zip(axes.flat, stats):
+    plt, fig, panels = _panels(rows, pans)
+    for ax, pan, (col, label) in panels:
         vals = [r[col] for r in rows if col in r]
         ax.hist(vals, bins=max(5, min(30, len(vals) // 3)))
         n = len(vals)
@@ -98,25 +100,14 @@ def _histograms(path: Path, rows, pans) -> None:
         sd = math.sqrt(sum((x - mean) ** 2 for x in vals) / (n - 1)) if n > 1 else 0.0
         ax.set_title(f"{pan}: {label}: {mean:.4g} ± {sd:.2g} ({n} cases)", fontsize=8)
         ax.set_xlabel(label)
-    for ax in list(axes.flat)[len(stats):]:
-        ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    _save(plt, fig, path)
 
 
 def _scatter(path: Path, rows, pans, name: str) -> None:
-    plt = pyplot()
-    stats = [(pan, s) for pan in pans for s in _stats(rows, pan)]
-    nr, nc = _grid(len(stats))
-    fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.2 * nr), squeeze=False)
-    for ax, (pan, (col, label)) in zip(axes.flat, stats):
+    plt, fig, panels = _panels(rows, pans)
+    for ax, pan, (col, label) in panels:
         ax.scatter([r[name] for r in rows if col in r], [r[col] for r in rows if col in r], s=8)
         ax.set_xlabel(name)
         ax.set_ylabel(f"{pan}: {label}")
         ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(stats):]:
-        ax.axis("off")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
+    _save(plt, fig, path)

@@ -9,14 +9,6 @@ from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
 
 
-@pytest.fixture(scope="module")
-def short_design(tmp_path_factory):
-    p = tmp_path_factory.mktemp("designs") / "seed4.toml"
-    text = (REPO_ROOT / "catenary_model" / "fe" / "designs" / "seed.toml").read_text()
-    p.write_text(text.replace("spans = 30", "spans = 4"))
-    return p
-
-
 def test_valid(fmu_dir):
     assert validate_fmu(str(fmu_dir / "CatenaryFE.fmu")) == []
 

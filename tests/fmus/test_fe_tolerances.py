@@ -6,19 +6,10 @@ import numpy as np
 import pytest
 
 from catenary_model.fe import initial_configuration, load_design, with_tolerances
-from orchestrator.build import REPO_ROOT
 from orchestrator.fmi import FmuError, FmuInstance
 
 X_START = 80.0  # [m], in the second span
 OUT = ["z_wire_1", "w_1", "uplift_max", "dropper_force_min"]
-
-
-@pytest.fixture(scope="module")
-def short_design(tmp_path_factory):
-    p = tmp_path_factory.mktemp("designs") / "seed4.toml"
-    text = (REPO_ROOT / "catenary_model" / "fe" / "designs" / "seed.toml").read_text()
-    p.write_text(text.replace("spans = 30", "spans = 4"))
-    return p
 
 
 def _run(fmu_dir, design, steps=20, **parameters):
