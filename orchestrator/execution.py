@@ -20,9 +20,20 @@ from .fmi import FmuError, FmuInstance, FmuRefusedError
 from .scenario import Scenario, ScenarioError
 
 __all__ = ["TICKS_PER_SECOND", "to_ticks", "Execution", "RunOutcome", "Interrupts", "RunDiverged",
-           "FmuCallTimeout", "Watchdog", "simulate"]
+           "FmuCallTimeout", "Watchdog", "simulate", "BLAS_THREADS", "blas_threads"]
 
 TICKS_PER_SECOND = 1_000_000_000
+
+#: BLAS threads while FMUs run in this process: their matrices are small or banded, where
+#: BLAS threads cost more in waking and waiting than they give (and local study workers
+#: would share the cores twice over); benchmarks/blas_threads.py measures it.
+BLAS_THREADS = 1
+
+
+def blas_threads(n: int = BLAS_THREADS):
+    """A context in which the BLAS libraries loaded in this process use ``n`` threads."""
+    from threadpoolctl import threadpool_limits
+    return threadpool_limits(limits=n, user_api="blas")
 
 
 def to_ticks(seconds: float, what: str) -> int:

@@ -16,7 +16,7 @@ import numpy as np
 
 from .algorithms import Iterative, make_algorithm
 from .build import resolve_fmus
-from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, simulate, to_ticks
+from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate, to_ticks
 from .fmi import FmuError, model_info, unit_definitions
 from .observers import Bound, Guard, ProgressBar, Recorder
 from .output import OutputFolder
@@ -68,7 +68,8 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     recorded = _recorded(sc)
     _check_record_size(sc, n_steps, len(recorded))
     run = _Run(sc, paths, couplings, algo, sc.warnings(paths), t_setup, write_plots)
-    with (OutputFolder(out_dir) if out_dir is not None else nullcontext()) as folder, Interrupts() as interrupts:
+    with (OutputFolder(out_dir) if out_dir is not None else nullcontext()) as folder, Interrupts() as interrupts, \
+            blas_threads():
         # from here on, Ctrl-C (SIGTERM, SIGHUP) ends the run between FMU calls
         exe = Execution(sc, paths, observed=recorded, couplings=couplings)
         rec = None

@@ -160,6 +160,9 @@ class Scenario:
     def with_run(self, **changes) -> "Scenario":
         return replace(self, run=_check_run(replace(self.run, **changes)))
 
+    def with_evaluation(self, **changes) -> "Scenario":
+        return replace(self, evaluation=_check_evaluation(replace(self.evaluation, **changes)))
+
     def validate(self, paths: dict[str, Path]) -> dict[str, Path]:
         """Check names, causality and units against the FMUs at ``paths`` ({instance: FMU
         file}, e.g. from ``build.resolve_fmus``); returns ``paths``."""
@@ -338,6 +341,24 @@ def _connection(c, where: str) -> Connection:
     return Connection(str(c[0]), str(c[1]))
 
 
+def _check_evaluation(evaluation: Evaluation) -> Evaluation:
+    """``evaluation`` if its window and low-pass can be used, else a one-line ScenarioError."""
+    for key in ("start", "end", "lowpass_hz", "span_length"):
+        val = getattr(evaluation, key)
+        if not (val is None and key in ("end", "span_length")) and not _number(val):
+            raise ScenarioError(f"[evaluation] {key} must be a finite number (got {val!r})")
+    if evaluation.start < 0:
+        raise ScenarioError(f"[evaluation] start must be >= 0 s (got {evaluation.start!r})")
+    if evaluation.end is not None and not evaluation.end > evaluation.start:
+        raise ScenarioError(f"[evaluation] end must be after start ({evaluation.start!r} s) (got {evaluation.end!r})")
+    if not 0.1 <= evaluation.lowpass_hz <= 1e4:
+        raise ScenarioError(f"[evaluation] lowpass_hz must be in [0.1, 10000] Hz (got {evaluation.lowpass_hz})")
+    if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
+                                                   and evaluation.span_length > 0):
+        raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")
+    return evaluation
+
+
 def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenario") -> Scenario:
     """Build a :class:`Scenario` from parsed TOML, refusing unknown keys."""
     _unknown(where, data, _TOP_KEYS)
@@ -382,20 +403,7 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
         bad = [o for o in settings.order if o not in names]
         if bad or sorted(settings.order) != sorted(names):
             raise ScenarioError(f"[run] order must list every instance once: {names} (got {list(settings.order)})")
-    evaluation = Evaluation(**ev)
-    for key in ("start", "end", "lowpass_hz", "span_length"):
-        val = getattr(evaluation, key)
-        if not (val is None and key in ("end", "span_length")) and not _number(val):
-            raise ScenarioError(f"[evaluation] {key} must be a finite number (got {val!r})")
-    if evaluation.start < 0:
-        raise ScenarioError(f"[evaluation] start must be >= 0 s (got {evaluation.start!r})")
-    if evaluation.end is not None and not evaluation.end > evaluation.start:
-        raise ScenarioError(f"[evaluation] end must be after start ({evaluation.start!r} s) (got {evaluation.end!r})")
-    if not 0.1 <= evaluation.lowpass_hz <= 1e4:
-        raise ScenarioError(f"[evaluation] lowpass_hz must be in [0.1, 10000] Hz (got {evaluation.lowpass_hz})")
-    if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
-                                                   and evaluation.span_length > 0):
-        raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")
+    evaluation = _check_evaluation(Evaluation(**ev))
     record = data.get("record", [])
     if not (isinstance(record, list) and all(isinstance(r, str) for r in record)):
         raise ScenarioError(f"{where}: 'record' must be a list of 'instance.output' names (got {record!r})")

@@ -111,11 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     stu = sub.add_parser("study", help="a parameter sweep or Monte Carlo study of a scenario (a study TOML)")
     stu.add_argument("study", help="study file, e.g. studies/asm2_speed_sweep.toml")
     stu.add_argument("--out", required=True, help="output folder: cases/, cases.csv, study.json, plots")
-    stu.add_argument("--jobs", type=int, default=1, metavar="N", help="local worker processes (default 1)")
-    stu.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                     help="run on the Dask cluster of this scheduler (e.g. tcp://host:8786)")
-    stu.add_argument("--dask-local", type=int, default=None, metavar="N",
-                     help="start a Dask LocalCluster of N worker processes and run on it")
+    _worker_options(stu, 1)
     stu.add_argument("--force", action="store_true", help="rerun the cases already done")
     stu.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
     stu.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -172,13 +168,22 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comma-separated parts to compute (default static,dynamic; others kept in paper.json)")
     pap.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",
                      help=f"FE element length [m], in [{lo:g}, {hi:g}] (default {DEFAULT_MESH_SIZE:g})")
-    pap.add_argument("--jobs", type=int, default=2, metavar="N",
-                     help="worker processes for the dynamic part's FE runs (default 2)")
+    _worker_options(pap, 2, "the dynamic part's FE runs: ")
     pap.add_argument("--quick", action="store_true",
                      help="dynamic part: 3 speeds and 2 separations only (a check, not the figures)")
     pap.add_argument("--no-progress", action="store_true", help="no progress bar")
     pap.set_defaults(func=_app("paper", "cmd_paper"))
     return parser
+
+
+def _worker_options(p, default_jobs: int, what: str = "") -> None:
+    """--jobs, --scheduler, --dask-local: where the runs go."""
+    p.add_argument("--jobs", type=int, default=default_jobs, metavar="N",
+                   help=f"{what}local worker processes (default {default_jobs}; 1: in this process)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help=f"{what}on the Dask cluster of this scheduler (e.g. tcp://host:8786)")
+    p.add_argument("--dask-local", type=int, default=None, metavar="N",
+                   help=f"{what}on a Dask LocalCluster of N worker processes started for them")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,18 +6,24 @@ import sys
 from ..study import run_study
 from .closed_form import closed_form_columns
 
-__all__ = ["cmd_study"]
+__all__ = ["cmd_study", "check_workers"]
+
+
+def check_workers(a) -> None:
+    """Refuse --jobs, --dask-local and --scheduler that cannot be used together or at all."""
+    from pantograph_model.base import InputError
+    if a.jobs < 1:
+        raise InputError(f"--jobs must be an integer >= 1 (got {a.jobs})")
+    if a.dask_local is not None and a.dask_local < 1:
+        raise InputError(f"--dask-local must be an integer >= 1 (got {a.dask_local})")
+    if a.dask_local is not None and a.scheduler:
+        raise InputError(f"--dask-local {a.dask_local} and --scheduler {a.scheduler!r}: give one of them")
 
 
 def cmd_study(a) -> int:
-    """Run the study (ASM2 cases with the closed form's sigma beside); exit 0 when every case completed, 1 with the list of the failed ones,
-    130 after Ctrl-C (the finished cases kept)."""
-    if a.jobs < 1:
-        from pantograph_model.base import InputError
-        raise InputError(f"--jobs must be an integer >= 1 (got {a.jobs})")
-    if a.dask_local is not None and a.dask_local < 1:
-        from pantograph_model.base import InputError
-        raise InputError(f"--dask-local must be an integer >= 1 (got {a.dask_local})")
+    """Run the study (ASM2 cases with the closed form's sigma beside); exit 0 when every case
+    completed, 1 with the list of the failed ones, 130 after Ctrl-C (the finished cases kept)."""
+    check_workers(a)
     res = run_study(a.study, a.out, jobs=a.jobs, scheduler=a.scheduler, dask_local=a.dask_local, force=a.force,
                     progress=False if a.no_progress else None, build_dir=a.build_dir,
                     case_columns=closed_form_columns)

@@ -2,10 +2,15 @@
 
 A case travels as a *task*: its resolved scenario as data, with every FMU and input file
 named by the digest of its bytes; the bytes travel beside it (scattered once to each Dask
-worker, handed once to each local process), so a worker needs pcosim installed and nothing
-of the client's folders. :func:`run_task` runs one task on a worker and returns the case's
-outcome (status, message, summary and the records as ``results.npz`` bytes) for the client
-to write. A worker runs one case at a time.
+worker; written once to a folder of the executor's that the local processes of this machine
+read), so a Dask worker needs pcosim installed and nothing of the client's folders.
+:func:`run_task` runs one task on a worker and returns the case's outcome (status, message,
+summary and the records as ``results.npz`` bytes) for the client to write. A worker runs one
+task at a time.
+
+An executor runs any module-level function ``fn(task, blobs)`` over tasks (dicts with an
+``"index"``) the same way, so other batches of runs (e.g. ``pcosim paper``'s) share its
+workers. Its workers start when it is made, while the client prepares the tasks.
 """
 from __future__ import annotations
 
@@ -14,12 +19,17 @@ import hashlib
 import importlib
 import os
 import shutil
+import signal
 import tempfile
 import threading
 import time
 from pathlib import Path
 
-__all__ = ["digest", "make_task", "run_task", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor"]
+__all__ = ["digest", "make_task", "run_task", "make_executor", "Executor", "SerialExecutor", "ProcessExecutor",
+           "DaskExecutor", "WARM_MODULES", "LOCAL_WORKER_ENVIRON"]
+
+#: What a local worker imports when it starts, before its first task: the run's modules.
+WARM_MODULES = ("orchestrator.run", "scipy.signal", "fmpy.model_description")
 
 
 def digest(data: bytes) -> str:
@@ -31,14 +41,17 @@ def make_task(index: int, scenario, fmu_paths: dict, blobs: dict) -> dict:
     parameter naming an existing file replaced by '@<digest>/<name>'; the bytes go into
     ``blobs`` (digest -> bytes, shared by all tasks)."""
     data = scenario.to_dict()
+    refs = []
     for inst in data["instances"]:
         inst["fmu"] = _blob(Path(fmu_paths[inst["name"]]), blobs)
+        refs.append(inst["fmu"])
         for key, value in inst["parameters"].items():
             if isinstance(value, str) and value and not value.startswith("@"):
                 p = Path(value) if Path(value).is_absolute() else scenario.base_dir / value
                 if p.is_file():
                     inst["parameters"][key] = _blob(p, blobs)
-    return {"index": index, "scenario": data}
+                    refs.append(inst["parameters"][key])
+    return {"index": index, "scenario": data, "refs": refs}
 
 
 def _blob(path: Path, blobs: dict) -> str:
@@ -49,12 +62,24 @@ def _blob(path: Path, blobs: dict) -> str:
 
 
 _LOCK = threading.Lock()  # one case at a time per worker process
-_ROOT = None
+_ROOT = None  # where this worker keeps the FMUs and files
+
+
+def _worker_root() -> Path:
+    global _ROOT
+    if _ROOT is None:  # this worker's copies of the FMUs and files, removed when it ends
+        _ROOT = Path(tempfile.mkdtemp(prefix="pcosim-worker-"))
+        atexit.register(shutil.rmtree, _ROOT, True)
+    return _ROOT
+
+
+def _digest_of(ref: str) -> str:
+    return ref[1:].split("/", 1)[0]
 
 
 def _materialise(ref: str, blobs, root: Path) -> str:
     """The local path of a '@<digest>/<name>' reference, written once per worker."""
-    d, name = ref[1:].split("/", 1)
+    d, name = _digest_of(ref), ref.split("/", 1)[1]
     p = root / d[:16] / name
     if not p.exists():
         p.parent.mkdir(parents=True, exist_ok=True)
@@ -70,22 +95,19 @@ def run_task(task: dict, blobs: dict) -> dict:
 
     from ..run import run_scenario
     from ..scenario import parse_scenario
-    global _ROOT
     with _LOCK:
-        if _ROOT is None:  # this worker's copies of the FMUs and files, removed when it ends
-            _ROOT = Path(tempfile.mkdtemp(prefix="pcosim-worker-"))
-            atexit.register(shutil.rmtree, _ROOT, True)
+        root = _worker_root()
         data = dict(task["scenario"])
         data["instances"] = [dict(i, parameters=dict(i["parameters"])) for i in data["instances"]]
         for inst in data["instances"]:
-            inst["fmu"] = _materialise(inst["fmu"], blobs, _ROOT)
+            inst["fmu"] = _materialise(inst["fmu"], blobs, root)
             for k, v in inst["parameters"].items():
                 if isinstance(v, str) and v.startswith("@"):
-                    inst["parameters"][k] = _materialise(v, blobs, _ROOT)
+                    inst["parameters"][k] = _materialise(v, blobs, root)
         t0 = time.perf_counter()
         out = {"index": task["index"], "status": "failed", "message": "", "summary": None, "npz": None,
                "worker": f"{os.uname().nodename}:{os.getpid()}"}
-        with tempfile.TemporaryDirectory(dir=_ROOT) as d:
+        with tempfile.TemporaryDirectory(dir=root) as d:
             try:
                 sc = parse_scenario(data, base_dir=Path(d))
                 res = run_scenario(sc, out_dir=Path(d) / "out", progress=False, write_plots=False)
@@ -99,9 +121,17 @@ def run_task(task: dict, blobs: dict) -> dict:
         return out
 
 
+def make_executor(jobs: int = 1, scheduler: str | None = None, dask_local: int | None = None) -> "Executor":
+    """A Dask cluster's (``scheduler``'s address, or ``dask_local`` workers started here),
+    ``jobs`` local processes, or this process (``jobs`` = 1)."""
+    if scheduler or dask_local:
+        return DaskExecutor(scheduler, dask_local)
+    return ProcessExecutor(jobs) if jobs > 1 else SerialExecutor()
+
+
 class Executor:
-    """Runs tasks; ``map_unordered`` yields outcomes as cases finish; ``cancel`` drops what has
-    not started."""
+    """Runs ``fn(task, blobs)`` over tasks; ``map_unordered`` yields the outcomes as they
+    finish; ``cancel`` drops what has not started."""
 
     workers = 1
 
@@ -116,65 +146,104 @@ class Executor:
 
 
 class SerialExecutor(Executor):
-    """In this process, one case after the other."""
+    """In this process, one task after the other."""
 
     name = "serial"
 
-    def map_unordered(self, tasks, blobs):
+    def map_unordered(self, tasks, blobs, fn=run_task):
         for t in tasks:
-            yield run_task(t, blobs)
+            yield fn(t, blobs)
 
     def cancel(self) -> None:
         pass
 
 
-def _init_worker(blobs):
-    """A local worker's start: the FMUs' and files' bytes kept, the run's modules imported."""
-    global _BLOBS
-    _BLOBS = blobs
-    importlib.import_module("orchestrator.run")  # imported while the other worker starts too
+def _init_worker(root: str):
+    """A local worker's start: the executor's folder of FMUs and files, the run's modules
+    imported. Ctrl-C, which a terminal sends to the client and its workers alike, is the
+    client's to act on: an idle worker ignores it (a KeyboardInterrupt while it waits for a
+    task would leave the pool's queue locked), a running case still ends on it (the run's
+    own handler, :class:`~orchestrator.execution.Interrupts`)."""
+    global _ROOT
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _ROOT = Path(root)
+    for m in WARM_MODULES:
+        importlib.import_module(m)
 
 
-def _run_in_process(task):
-    return run_task(task, _BLOBS)
+def _started() -> int:
+    return os.getpid()
+
+
+def _call(fn, task):
+    return fn(task, {})  # the task's files are in the executor's folder already
 
 
 class ProcessExecutor(Executor):
-    """``jobs`` local worker processes (spawned: a clean interpreter each); the FMUs and files
-    are handed to each process once, when it starts."""
+    """``jobs`` local worker processes (spawned: a clean interpreter each), started now. The
+    FMUs and files are written once to a folder of the executor's, which the workers read.
+    After :meth:`cancel`, closing ends the workers (SIGTERM: a running case ends between FMU
+    calls) instead of waiting for the tasks they hold."""
 
     name = "processes"
+    _cancelled = False
+    STOP_TIMEOUT_S = 60.0  # after SIGTERM, how long a worker may take before it is killed
 
     def __init__(self, jobs: int):
-        self.workers = jobs
-        self._pool = None
-        self._futures = []
-
-    def map_unordered(self, tasks, blobs):
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_init_worker, initargs=(blobs,))
-        self._futures = [self._pool.submit(_run_in_process, t) for t in tasks]
+        from concurrent.futures import ProcessPoolExecutor
+        self.workers = jobs
+        self._root = Path(tempfile.mkdtemp(prefix="pcosim-blobs-"))
+        self._pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_init_worker, initargs=(str(self._root),))
+        self._futures = [self._pool.submit(_started) for _ in range(jobs)]  # every worker starts now
+
+    def map_unordered(self, tasks, blobs, fn=run_task):
+        from concurrent.futures import as_completed
+        for t in tasks:
+            for ref in t.get("refs", ()):
+                _materialise(ref, blobs, self._root)
+        self._futures = [self._pool.submit(_call, fn, t) for t in tasks]
         for f in as_completed(self._futures):
             if not f.cancelled():
                 yield f.result()
 
     def cancel(self) -> None:
+        self._cancelled = True
         for f in self._futures:
             f.cancel()
 
     def close(self) -> None:
-        if self._pool is not None:
+        if self._cancelled:
+            procs = list(getattr(self._pool, "_processes", {}).values())
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for pr in procs:
+                if pr.is_alive():
+                    pr.terminate()
+            for pr in procs:
+                pr.join(self.STOP_TIMEOUT_S)
+                if pr.is_alive():
+                    pr.kill()
+                    pr.join()
+        else:
             self._pool.shutdown(wait=True, cancel_futures=True)
+        shutil.rmtree(self._root, ignore_errors=True)
+
+
+#: The environment of the workers of a LocalCluster started here: one BLAS thread each, and
+#: glibc's own memory trimming (Dask's default MALLOC_TRIM_THRESHOLD_ of 64 KiB makes the
+#: allocator map and unmap the FE solvers' arrays at every step: benchmarks/blas_threads.py).
+LOCAL_WORKER_ENVIRON = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
 
 
 class DaskExecutor(Executor):
     """A Dask cluster: ``scheduler`` its address, or ``local`` worker processes of a
-    ``LocalCluster`` started here (one thread each). The FMUs and files are scattered once
-    to every worker; the outcomes come back to this process."""
+    ``LocalCluster`` started here (one thread each, environment
+    :data:`LOCAL_WORKER_ENVIRON`). The FMUs and files are scattered once to every worker;
+    the outcomes come back to this process."""
 
     name = "dask"
+    _maps = 0  # a map's number: part of its tasks' keys, so that no map reuses another's results
 
     def __init__(self, scheduler: str | None = None, local: int | None = None):
         try:
@@ -190,16 +259,20 @@ class DaskExecutor(Executor):
                 from pantograph_model.base import InputError
                 raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answers there ({exc})") from None
         else:
-            self._cluster = LocalCluster(n_workers=local, threads_per_worker=1, processes=True,
-                                         dashboard_address=None)
+            import dask
+            with dask.config.set({"distributed.nanny.pre-spawn-environ": dict(LOCAL_WORKER_ENVIRON)}):
+                self._cluster = LocalCluster(n_workers=local, threads_per_worker=1, processes=True,
+                                             dashboard_address=None)
             self.client = Client(self._cluster)
         self.workers = max(1, len(self.client.scheduler_info()["workers"]))
         self._futures = []
 
-    def map_unordered(self, tasks, blobs):
+    def map_unordered(self, tasks, blobs, fn=run_task):
         from distributed import as_completed
-        shared = self.client.scatter(blobs, broadcast=True)
-        self._futures = [self.client.submit(run_task, t, shared, pure=False, key=f"pcosim-case-{t['index']}-"
+        shared = self.client.scatter(blobs, broadcast=True) if blobs else {}
+        self._maps += 1
+        self._futures = [self.client.submit(fn, t, {d: shared[d] for d in map(_digest_of, t.get("refs", ()))},
+                                            pure=False, key=f"pcosim-{fn.__name__}-{self._maps}-{t['index']}-"
                                             f"{digest(repr(t).encode())[:12]}") for t in tasks]
         for f in as_completed(self._futures):
             if not f.cancelled():

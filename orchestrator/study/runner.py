@@ -27,7 +27,7 @@ from pantograph_model.base import InputError
 
 from ..build import resolve_fmus, source_digest
 from ..output import OutputFolder
-from .execute import DaskExecutor, ProcessExecutor, SerialExecutor, digest, make_task
+from .execute import Executor, digest, make_executor, make_task
 from .spec import Study, StudyError, load_study
 
 __all__ = ["run_study", "StudyResult", "STATISTICS"]
@@ -52,15 +52,24 @@ class StudyResult:
 
 def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, scheduler: str | None = None,
               dask_local: int | None = None, force: bool = False, progress: bool | None = None,
-              build_dir: str | Path | None = None, case_columns=None) -> StudyResult:
+              build_dir: str | Path | None = None, case_columns=None, executor: Executor | None = None,
+              ) -> StudyResult:
     """Run every case of ``study`` not done yet into ``out_dir``; returns the table.
 
     ``jobs`` local worker processes (1: in this process), or a Dask cluster: ``scheduler`` its
-    address, ``dask_local`` the workers of a LocalCluster started here. ``case_columns``:
-    a function of a completed case's scenario giving further columns of its row (e.g. a
-    closed form beside the co-simulation). Ctrl-C cancels the cases not started and keeps
-    those finished."""
+    address, ``dask_local`` the workers of a LocalCluster started here; or an ``executor``
+    made by the caller (see :func:`~.execute.make_executor`), left open for its further work.
+    ``case_columns``: a function of a completed case's scenario giving further columns of its
+    row (e.g. a closed form beside the co-simulation). Ctrl-C cancels the cases not started
+    and keeps those finished."""
     st = study if isinstance(study, Study) else load_study(study)
+    if executor is not None:
+        return _run(st, Path(out_dir), executor, force, progress, build_dir, case_columns)
+    with make_executor(jobs, scheduler, dask_local) as ex:  # its workers start while the cases are prepared
+        return _run(st, Path(out_dir), ex, force, progress, build_dir, case_columns)
+
+
+def _run(st: Study, out: Path, executor: Executor, force: bool, progress, build_dir, case_columns) -> StudyResult:
     cases = st.cases()
     paths = resolve_fmus(st.base, Path(build_dir) if build_dir else None)  # built once, for every case
     for c in cases:  # every case checked against the FMUs before any runs
@@ -81,29 +90,25 @@ def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, sch
         for i in ident["instances"]:
             i["fmu"] = known_as.get(i["fmu"], i["fmu"])
         keys.append(digest(json.dumps(ident, sort_keys=True).encode())[:16])
-    out = Path(out_dir)
     with OutputFolder(out) as folder:
         done = {} if force else {k: s for k in set(keys) if (s := _finished(out / "cases" / k)) is not None}
         todo = [t for t, k in zip(tasks, keys) if k not in done]
-        executor = (DaskExecutor(scheduler, dask_local) if (scheduler or dask_local) else
-                    ProcessExecutor(jobs) if jobs > 1 else SerialExecutor())
         outcomes: dict[int, dict] = {}
         interrupted = False
         t0 = time.perf_counter()
         show = sys.stderr.isatty() if progress is None else progress
         bar = _bar(len(todo), show)
-        with executor:
-            try:
-                for o in executor.map_unordered(todo, blobs):
-                    i = o["index"]
-                    outcomes[i] = o
-                    _write_case(out / "cases" / keys[i], cases[i], tasks[i], o)
-                    bar.update(1)
-                    if o["status"] == "interrupted":
-                        raise KeyboardInterrupt
-            except KeyboardInterrupt:
-                interrupted = True
-                executor.cancel()
+        try:
+            for o in executor.map_unordered(todo, blobs):
+                i = o["index"]
+                outcomes[i] = o
+                _write_case(out / "cases" / keys[i], cases[i], tasks[i], o)
+                bar.update(1)
+                if o["status"] == "interrupted":
+                    raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            interrupted = True
+            executor.cancel()
         bar.close()
         wall = time.perf_counter() - t0
         rows, failures = [], []

@@ -6,7 +6,7 @@ A study is a TOML file::
     base = "../scenarios/asm2_single.toml"   # relative to the study file
     combine = "grid"                          # or "zip" (the lists side by side)
 
-    [[vary]]                                  # an instance parameter or a run setting
+    [[vary]]                                  # an instance parameter, a run or evaluation setting
     name = "catenary.speed"
     range = { start = 200, stop = 350, step = 50, unit = "km/h" }   # stop included
 
@@ -48,7 +48,7 @@ from ..scenario import Scenario
 from ..ssp import load_system
 
 __all__ = ["StudyError", "Varied", "RandomParameter", "Study", "StudyCase", "load_study", "parse_study",
-           "UNITS", "RUN_SETTINGS"]
+           "UNITS", "RUN_SETTINGS", "EVALUATION_SETTINGS"]
 
 
 class StudyError(InputError):
@@ -69,6 +69,11 @@ UNITS = {
 RUN_SETTINGS = {"stop_time": "s", "step": "s", "tolerance": "", "max_iterations": "", "relaxation": "",
                 "record_every": ""}
 
+#: The evaluation settings a study may vary (as ``evaluation.<name>``) with their units.
+EVALUATION_SETTINGS = {"start": "s", "end": "s", "lowpass_hz": "Hz", "span_length": "m"}
+
+_SETTINGS = {"run": RUN_SETTINGS, "evaluation": EVALUATION_SETTINGS}
+
 _MAX_CASES = 100_000
 
 
@@ -76,7 +81,7 @@ _MAX_CASES = 100_000
 class Varied:
     """A quantity taking the listed values (SI, the quantity's unit) in turn."""
 
-    name: str  # 'instance.parameter' or 'run.setting'
+    name: str  # 'instance.parameter', 'run.setting' or 'evaluation.setting'
     values: tuple
     unit: str = ""  # of the values: the quantity's own (the FMU variable's)
 
@@ -157,12 +162,15 @@ class Study:
 
 
 def apply(base: Scenario, values: dict) -> Scenario:
-    """The base scenario with the case's values: 'run.x' settings and instance parameters."""
+    """The base scenario with the case's values: 'run.x' and 'evaluation.x' settings and
+    instance parameters."""
     run = {k[4:]: v for k, v in values.items() if k.startswith("run.")}
-    params = {k: v for k, v in values.items() if not k.startswith("run.")}
+    ev = {k[11:]: v for k, v in values.items() if k.startswith("evaluation.")}
+    params = {k: v for k, v in values.items() if k.split(".", 1)[0] not in _SETTINGS}
     sc = base.with_parameters(params) if params else base
     try:
-        return sc.with_run(**run) if run else sc
+        sc = sc.with_run(**run) if run else sc
+        return sc.with_evaluation(**ev) if ev else sc
     except InputError as exc:
         raise StudyError(str(exc)) from None
 
@@ -252,15 +260,17 @@ def _variables(sc: Scenario) -> dict:
 
 
 def _target(name, where: str, base: Scenario, variables: dict) -> str:
-    """The unit of the quantity ``name`` ('instance.parameter' or 'run.setting')."""
+    """The unit of the quantity ``name`` ('instance.parameter', 'run.setting' or
+    'evaluation.setting')."""
     if not isinstance(name, str) or "." not in name:
-        raise StudyError(f"{where}: name must be 'instance.parameter' or 'run.setting' (got {name!r})")
+        raise StudyError(f"{where}: name must be 'instance.parameter', 'run.setting' or 'evaluation.setting' "
+                         f"(got {name!r})")
     inst, var = name.split(".", 1)
-    if inst == "run":
-        if var not in RUN_SETTINGS:
-            raise StudyError(f"{where}: 'run.{var}' is not a setting a study can vary; they are "
-                             f"{sorted('run.' + k for k in RUN_SETTINGS)}")
-        return RUN_SETTINGS[var]
+    if inst in _SETTINGS:
+        if var not in _SETTINGS[inst]:
+            raise StudyError(f"{where}: '{inst}.{var}' is not a setting a study can vary; they are "
+                             f"{sorted(f'{inst}.{k}' for k in _SETTINGS[inst])}")
+        return _SETTINGS[inst][var]
     if inst not in variables:
         raise StudyError(f"{where}: no instance '{inst}' in the base scenario; instances are {sorted(variables)}")
     v = variables[inst].get(var)
@@ -389,8 +399,8 @@ def _check_expression(expr: str, known: set, where: str) -> None:
             if name in _FUNCS:
                 return
             if "." not in name:
-                raise StudyError(f"{where}: unknown name {name!r}; names are 'instance.parameter' or "
-                                 f"'run.setting', functions {sorted(_FUNCS)}")
+                raise StudyError(f"{where}: unknown name {name!r}; names are 'instance.parameter', "
+                                 f"'run.setting' or 'evaluation.setting', functions {sorted(_FUNCS)}")
             if name not in known:
                 raise StudyError(f"{where}: {name!r} is not varied, drawn or derived before it; known: "
                                  f"{sorted(known)}")

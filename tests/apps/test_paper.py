@@ -169,6 +169,8 @@ def test_command_defaults():
     (["--parts", "static,static"], "--parts must be a comma-separated list"),
     (["--jobs", "0"], "--jobs must be in [1, 64] (got 0)"),
     (["--jobs", "-3"], "--jobs must be in [1, 64] (got -3)"),
+    (["--dask-local", "0"], "--dask-local must be an integer >= 1 (got 0)"),
+    (["--dask-local", "2", "--scheduler", "tcp://h:1"], "--dask-local 2 and --scheduler 'tcp://h:1': give one of them"),
 ])
 def test_bad_parts_or_jobs_one_line_exit_2(tmp_path, capsys, argv, message):
     code, out, err = run(capsys, "paper", "--out", str(tmp_path / "o"), *argv)
@@ -219,6 +221,45 @@ def test_harmonics_of_record_recovers_the_closed_form_with_its_phase_reference()
     assert np.abs(shifted - sr.F[0]).max() > 0.2 * np.abs(sr.F[0]).max()
 
 
+def test_the_cosimulation_study_holds_the_papers_settings():
+    """The co-simulations of Figs. 14-16 as the study runner's cases: the settings each case's
+    scenario gets, computed here from the paper's line positions and Eq. 41 as they are in
+    the text (x from 130 m to 1820 m, window 455-1625 m, 1 ms, 20 Hz)."""
+    from orchestrator.apps.paper.runs import cosim_study
+
+    study, data = cosim_study((200, 240, 350), 0.5)
+    cases = study.cases()
+    assert [round(c.values["catenary.speed"] * 3.6, 9) for c in cases] == [200, 240, 350]
+    for c, v_kmh in zip(cases, (200, 240, 350)):
+        v = v_kmh / 3.6
+        sc, p = c.scenario, {i.name: i.parameters for i in c.scenario.instances}
+        assert p["catenary"]["speed"] == v
+        assert p["catenary"]["F_mean"] == pytest.approx(0.00097 * v_kmh ** 2 + 70, rel=1e-14)
+        assert p["pantograph"]["F_static"] == p["catenary"]["F_mean"]
+        assert (p["catenary"]["x_start"], p["catenary"]["mesh_size"]) == (130.0, 0.5)
+        n = round(1690.0 / v / 1e-3)
+        assert sc.run.step == 1e-3 and sc.run.stop_time == pytest.approx(n * 1e-3, abs=1e-9)
+        assert sc.evaluation.start == (455.0 - 130.0) / v and sc.evaluation.end == (1625.0 - 130.0) / v
+        assert sc.evaluation.lowpass_hz == 20.0
+    assert data["derived"]["catenary.F_mean"] == "0.00097 * (catenary.speed * 3.6)**2 + 70"
+
+
+def test_monolithic_runs_on_workers_give_the_in_process_numbers():
+    """A monolithic run of Fig. 18 on the study runner's local workers gives the numbers of
+    the same run in this process (a short one: L = 1200 m leaves 490 m to go)."""
+    from orchestrator.apps.paper.runs import monolithic_case, run_monolithic
+    from orchestrator.study import make_executor
+
+    here = monolithic_case(350.0, 1200.0, 1.0)
+    with make_executor(jobs=2) as ex:
+        there = run_monolithic([(350.0, 1200.0), (300.0, 1200.0)], 1.0, ex, progress=False)
+    assert sorted(there) == [(300.0, 1200.0), (350.0, 1200.0)]
+    got = there[(350.0, 1200.0)]
+    timing = {"wall_s", "model_s", "ms_per_step"}
+    assert {k: v for k, v in got.items() if k not in timing} == {k: v for k, v in here.items() if k not in timing}
+    assert got["status"] == "completed" and got["steps"] > 4000 and got["sigma_trailing_N"] > 0
+
+
 DYN_FIGURES = ["fig14_harmonics.png", "fig15_time_history.png", "fig16_sigma_vs_speed.png",
                "fig18_sigma_vs_separation.png"]
 
@@ -256,6 +297,10 @@ def test_quick_dynamic_part_writes_its_figures_and_keys(quick_run, capsys):
     assert s["asm2_ours"]["mu_kg_per_m"] == st["table1"]["10-40"]["mu_kg_per_m"]
     assert "static part" in s["asm2_ours"]["source"]
     assert d["pass"]
+    # the co-simulations are a study's cases: a second run skips them and gives the same figures
+    assert (s["executor"], s["jobs"], s["fe_cases_folder"]) == ("processes", 2, "dynamic_cases")
+    table = (out / "dynamic_cases" / "cases.csv").read_text().splitlines()
+    assert len(table) == 4 and all(",completed," in r for r in table[1:])
 
 
 @pytest.mark.slow
@@ -313,3 +358,23 @@ def test_quick_separation_runs(quick_run):
             assert r["mean_trailing_N"] == pytest.approx(g["F_mean_N"], rel=0.03)
         assert g["sigma_fe_leading_N"][1] == pytest.approx(single[int(v)], rel=0.15)
         assert g["sigma_asm2_leading_N"][0] > 1.3 * g["sigma_asm2_single_N"]  # L = 20 m
+
+
+@pytest.mark.slow
+def test_quick_dynamic_part_again_on_a_dask_cluster(quick_run, capsys):
+    """The dynamic part run again into the same folder, on a Dask LocalCluster: the
+    co-simulations done are skipped (their study folder resumes), the monolithic runs go to
+    the Dask workers, and every FE number is the same as on the local processes."""
+    code, out, doc = quick_run
+    before = doc["dynamic"]
+    again = main(["paper", "--out", str(out), "--parts", "dynamic", "--quick", "--dask-local", "2", "--no-progress"])
+    assert again == 0
+    after = json.loads((out / "paper.json").read_text())["dynamic"]
+    assert (after["settings"]["executor"], after["settings"]["jobs"]) == ("dask", 2)
+    study = json.loads((out / "dynamic_cases" / "study.json").read_text())
+    assert (study["skipped"], study["ran"]) == (3, 0)
+    assert after["fig16"]["sigma_fe_N"] == before["fig16"]["sigma_fe_N"]
+    for v in before["fig18"]:
+        assert after["fig18"][v]["sigma_fe_trailing_N"] == before["fig18"][v]["sigma_fe_trailing_N"]
+        assert after["fig18"][v]["sigma_fe_leading_N"] == before["fig18"][v]["sigma_fe_leading_N"]
+    assert after["fig14"]["300"]["amplitude_fe_N"] == before["fig14"]["300"]["amplitude_fe_N"]

@@ -146,6 +146,10 @@ def test_ctrl_c_keeps_the_finished_cases(tmp_path, fmu_dir):
      "distribution must be one of"),
     ('base = "base.toml"\n[[vary]]\nname = "run.algorithm"\nvalues = ["jacobi"]\n',
      "'run.algorithm' is not a setting a study can vary"),
+    ('base = "base.toml"\n[[vary]]\nname = "evaluation.colour"\nvalues = [1.0]\n',
+     "'evaluation.colour' is not a setting a study can vary; they are ['evaluation.end', "),
+    ('base = "base.toml"\n[[vary]]\nname = "evaluation.start"\nvalues = [1.0]\nunit = "m"\n',
+     "unit 'm' (length) does not convert to 's' (time)"),
 ])
 def test_bad_study_files(tmp_path, fmu_dir, text, message):
     p = _study(tmp_path, text)
@@ -205,3 +209,111 @@ def test_workers_elsewhere_get_everything_with_the_tasks(tmp_path, fmu_dir):
         assert re.search(r"pcosim-worker-\w+/\w+/CatenaryASM2\.fmu$", used["fmu"])
         assert re.search(r"pcosim-worker-\w+/\w+/z0\.txt$", used["parameters"]["z0_file"])
         assert not used["fmu"].startswith(str(tmp_path)) and s["study_case"]["worker"] != ""
+
+
+def test_evaluation_settings_are_varied_and_derived(tmp_path, fmu_dir):
+    """The evaluation window as a study's quantities: its start varied, its end derived from
+    the speed (a fixed stretch of line), in the cases' scenarios and their summaries."""
+    text = SWEEP.replace('range = { start = 250, stop = 300, step = 25, unit = "km/h" }',
+                         'values = [250.0, 300.0]\nunit = "km/h"\n[[vary]]\nname = "evaluation.start"\n'
+                         'values = [500.0, 800.0]\nunit = "ms"') + \
+        '"evaluation.end" = "evaluation.start + 100.0 / catenary.speed"\n'
+    p = _study(tmp_path, text)
+    cases = load_study(p).cases()
+    assert [(c.scenario.evaluation.start, c.scenario.evaluation.end) for c in cases[:2]] == \
+        [(0.5, 0.5 + 100.0 / (250 / 3.6)), (0.8, 0.8 + 100.0 / (250 / 3.6))]
+    res = run_study(p, tmp_path / "out", build_dir=fmu_dir, progress=False)
+    assert [r["status"] for r in res.rows] == ["completed"] * 4
+    for r in res.rows:
+        s = json.loads((tmp_path / "out" / "cases" / r["key"] / "summary.json").read_text())
+        assert s["settings"]["evaluation_window_s"] == [r["evaluation.start"], r["evaluation.end"]]
+
+
+def worker_facts(task, blobs):
+    """What a worker is: its process and the environment it runs FMUs in (a task function of
+    the executors' contract)."""
+    import os
+
+    from threadpoolctl import threadpool_info
+
+    from orchestrator.execution import blas_threads
+    with blas_threads():
+        blas = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    return {"index": task["index"], "pid": os.getpid(), "blas_threads": blas,
+            "MALLOC_TRIM_THRESHOLD_": os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+            "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")}
+
+
+@pytest.mark.parametrize("kind", ["processes", "dask"])
+def test_one_executor_serves_a_study_and_other_tasks(tmp_path, fmu_dir, kind):
+    """The executor a caller makes runs a study and then other tasks on the same workers (as
+    ``pcosim paper`` does); its workers run FMUs with one BLAS thread, and a LocalCluster's
+    without Dask's 64 KiB MALLOC_TRIM_THRESHOLD_."""
+    from orchestrator.study import make_executor
+
+    p = _study(tmp_path, SWEEP)
+    with make_executor(**({"jobs": 2} if kind == "processes" else {"dask_local": 2})) as ex:
+        res = run_study(p, tmp_path / "out", build_dir=fmu_dir, progress=False, executor=ex)
+        facts = list(ex.map_unordered([{"index": i} for i in range(6)], {}, fn=worker_facts))
+        again = run_study(p, tmp_path / "out2", build_dir=fmu_dir, progress=False, executor=ex)
+    assert res.executor == again.executor == ("processes" if kind == "processes" else "dask")
+    assert [r["status"] for r in res.rows + again.rows] == ["completed"] * 6
+    assert [r["pantograph.std_N"] for r in res.rows] == [r["pantograph.std_N"] for r in again.rows]
+    assert sorted(f["index"] for f in facts) == list(range(6))
+    ran_on = {json.loads((tmp_path / "out" / "cases" / r["key"] / "summary.json").read_text())["study_case"]["worker"]
+              .rsplit(":", 1)[1] for r in res.rows}
+    assert len(ran_on | {str(f["pid"]) for f in facts}) <= 2  # the same two processes throughout
+    assert all(f["blas_threads"] and set(f["blas_threads"]) == {1} for f in facts)
+    if kind == "dask":
+        assert all(f["MALLOC_TRIM_THRESHOLD_"] is None and f["OPENBLAS_NUM_THREADS"] == "1" for f in facts)
+
+
+def test_an_ssp_archive_as_the_base(tmp_path, fmu_dir):
+    """A study of an SSP archive (the base scenario exported with its FMUs) gives the table of
+    the same study of the scenario file."""
+    from orchestrator.build import resolve_fmus
+    from orchestrator.scenario import load_scenario
+    from orchestrator.ssp import export_ssp
+
+    p = _study(tmp_path, SWEEP)
+    sc = load_scenario(tmp_path / "base.toml")
+    export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "base.ssp")
+    q = tmp_path / "ssp_study.toml"
+    q.write_text(SWEEP.replace('base = "base.toml"', 'base = "base.ssp"'))
+    a = run_study(p, tmp_path / "toml", build_dir=fmu_dir, progress=False)
+    b = run_study(q, tmp_path / "ssp", jobs=2, progress=False)
+    assert [r["status"] for r in b.rows] == ["completed"] * 3, b.failures
+    for x, y in zip(a.rows, b.rows):
+        assert (x["catenary.speed"], x["pantograph.std_N"], x["pantograph.max_N"]) == \
+            (y["catenary.speed"], y["pantograph.std_N"], y["pantograph.max_N"])
+
+
+def test_ctrl_c_on_local_processes_keeps_the_finished_cases(tmp_path, fmu_dir):
+    """SIGINT to the command's whole process group (what Ctrl-C in a terminal does: the
+    client and its 2 worker processes) once a case has finished: exit 130, no traceback, the
+    finished case kept, the cases not started marked 'not run'."""
+    import os
+    import signal
+    import time as _time
+
+    p = _study(tmp_path, 'base = "base.toml"\n[[vary]]\nname = "run.stop_time"\n'
+                         'values = [1.0, 1.5, 400.0, 400.0, 400.0, 400.0]\n')
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "study", str(p), "--out", str(out),
+                             "--jobs", "2", "--build-dir", str(fmu_dir), "--no-progress"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = _time.monotonic() + 300
+        while _time.monotonic() < deadline and proc.poll() is None and not (
+                (out / "cases").is_dir() and any((c / "summary.json").exists() for c in (out / "cases").iterdir())):
+            _time.sleep(0.05)  # polling for the first finished case, not a fixed wait
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "the finished ones kept" in err
+    status = [r["status"] for r in _table(out)]
+    assert status[0] == "completed" and status.count("not run") >= 3
+    assert set(status) <= {"completed", "interrupted", "not run"}

@@ -30,30 +30,34 @@ from .dynamic import paper_dynamic
 from .pieces import (asm2_fit, fe_point_deflection, fit_ranges, height_spectrum, largest_harmonics,
                      string_deflection, wavelength_sweep)
 from .reference import DYNAMIC, JOBS_RANGE, PAPER, check_jobs, check_row
-from .runs import cosim_case, monolithic_case, run_cases
+from .runs import cosim_result, cosim_study, monolithic_case, run_cosims, run_monolithic
 from .static import paper_static
 from .tables import cmd_paper
 
 __all__ = ["PAPER", "PARTS", "DYNAMIC", "JOBS_RANGE", "paper_static", "paper_dynamic", "write_paper", "cmd_paper",
-           "harmonics_of_record", "asm2_fit", "cosim_case", "monolithic_case", "run_cases",
+           "harmonics_of_record", "asm2_fit", "cosim_study", "cosim_result", "run_cosims", "monolithic_case",
+           "run_monolithic",
            "string_deflection", "fe_point_deflection", "wavelength_sweep", "fit_ranges", "height_spectrum",
            "largest_harmonics", "check_row"]
 
 #: The parts of the paper: name -> function(out_dir, mesh_size=..., progress=..., model=None,
-#: jobs=..., quick=..., results=...) -> dict (``results``: the parts already computed in the
+#: jobs=..., quick=..., results=..., scheduler=..., dask_local=...) -> dict (``results``: the parts already computed in the
 #: same :func:`write_paper` call). They run in this order.
 PARTS: dict[str, Callable[..., dict]] = {"static": paper_static, "dynamic": paper_dynamic}
 
 
 def write_paper(out_dir, parts=("static", "dynamic"), mesh_size: float = DEFAULT_MESH_SIZE,
-                progress: bool = True, model=None, jobs: int = 2, quick: bool = False) -> dict:
+                progress: bool = True, model=None, jobs: int = 2, quick: bool = False,
+                scheduler: str | None = None, dask_local: int | None = None) -> dict:
     """Run the given parts (names in :data:`PARTS`, run in that order) into ``out_dir`` and
     write ``paper.json`` (indent 2): {part name: its dict}. Results of other parts already in
     an existing ``paper.json`` are kept, so parts can be run one at a time (the dynamic part
     reuses the static part's fitted ASM2 values only when both run in the same call, else it
     recomputes them). ``model``: an FE model of the seed line shared by the parts (else each
-    builds its own with ``mesh_size`` [m]); ``jobs``: worker processes of the dynamic part's FE
-    runs; ``quick``: the dynamic part's reduced set of runs (tests)."""
+    builds its own with ``mesh_size`` [m]); ``jobs``: local worker processes of the dynamic
+    part's FE runs, or ``scheduler`` (a Dask scheduler's address) or ``dask_local`` (workers of
+    a Dask LocalCluster started for them); ``quick``: the dynamic part's reduced set of runs
+    (tests)."""
     parts = list(parts)
     unknown = [p for p in parts if p not in PARTS]
     if unknown or not parts:
@@ -76,7 +80,7 @@ def write_paper(out_dir, parts=("static", "dynamic"), mesh_size: float = DEFAULT
     fresh: dict = {}
     for name in [p for p in PARTS if p in parts]:
         fresh[name] = PARTS[name](out, mesh_size=mesh_size, progress=progress, model=model, jobs=jobs,
-                                  quick=quick, results=fresh)
+                                  quick=quick, results=fresh, scheduler=scheduler, dask_local=dask_local)
         doc[name] = fresh[name]
         path.write_text(json.dumps(doc, indent=2, allow_nan=False))  # after every part
     return doc

@@ -5,7 +5,8 @@ the separation (Fig. 18) from the monolithic FE solver, beside ASM2's closed for
 fitted k and mu (the static part's) and with the paper's values.
 
 One function per figure, each returning its numbers; :func:`paper_dynamic` runs the FE
-cases once (in a pool of worker processes), then the figures, the checks and the drawings.
+cases once (on the study runner's workers: local processes or a Dask cluster), then the
+figures, the checks and the drawings.
 """
 from __future__ import annotations
 
@@ -23,10 +24,11 @@ from catenary_model.fe import DEFAULT_MESH_SIZE, assemble, check_mesh_size, load
 from pantograph_model import LumpedPantograph, PantographParameters
 
 from ...build import build_fmus
+from ...study import make_executor
 from . import dynamic_figures as figs
 from .pieces import asm2_fit
 from .reference import DYNAMIC, SCENARIO, check_jobs, check_row, jsonable, pearson
-from .runs import run_cases
+from .runs import run_cosims, run_monolithic
 
 __all__ = ["asm2_parameters", "fe_runs", "fig16", "fig14_15", "fig18", "dynamic_checks", "paper_dynamic"]
 
@@ -52,30 +54,26 @@ def asm2_parameters(model, mesh_size: float, results: dict | None, progress: boo
     return fit, p_ours, p_paper
 
 
-def fe_runs(speeds, sep_speeds, seps, steady, span: float, mesh_size: float, jobs: int, progress: bool,
-            timings: dict):
-    """The FE cases: a co-simulation per speed (with the span harmonics of the speeds in
-    ``steady``) and a monolithic run per speed in ``sep_speeds`` and separation. Returns
-    ({speed: run}, {(speed, L): run})."""
+def fe_runs(speeds, sep_speeds, seps, steady, span: float, mesh_size: float, executor, out_dir: Path,
+            progress: bool, timings: dict):
+    """The FE cases on ``executor``: a co-simulation per speed (a study into
+    ``out_dir/dynamic_cases``, with the span harmonics of the speeds in ``steady``), then a
+    monolithic run per speed in ``sep_speeds`` and separation. Returns ({speed: run},
+    {(speed, L): run})."""
     t = time.perf_counter()
-    build_dir = build_fmus(log=None)["CatenaryFE"].parent
+    build_fmus(log=None)
     timings["build_check_s"] = time.perf_counter() - t
-    x0, x1 = D["x_start_m"], D["x_end_m"]
-    cases = [{"kind": "cosim", "v_kmh": float(v), "mesh": mesh_size, "build_dir": str(build_dir),
-              "harmonics": [int(k) for k in steady[v].n] if v in steady else None, "span_length": span,
-              "cost": 1.2 * (x1 - x0) / (v / 3.6)} for v in speeds]
-    cases += [{"kind": "monolithic", "v_kmh": float(v), "L": float(L), "mesh": mesh_size,
-               "cost": 1.05 * (x1 - x0 - L) / (v / 3.6)} for v in sep_speeds for L in seps]
+    pairs = [(float(v), float(L)) for v in sep_speeds for L in seps]
     if progress:
-        print(f"paper, dynamic part: {len(speeds)} co-simulations and {len(cases) - len(speeds)} "
-              f"monolithic runs on {jobs} process(es)", file=sys.stderr)
+        print(f"paper, dynamic part: {len(speeds)} co-simulations and {len(pairs)} monolithic runs on "
+              f"{executor.workers} {executor.name} worker(s)", file=sys.stderr)
     t = time.perf_counter()
-    runs = run_cases(cases, jobs=jobs, progress=progress)
+    cos, _ = run_cosims(speeds, mesh_size, {v: [int(k) for k in steady[v].n] for v in steady}, span,
+                        out_dir / "dynamic_cases", executor, progress)
+    timings["cosim_elapsed_s"] = time.perf_counter() - t
+    mono = run_monolithic(pairs, mesh_size, executor, progress)
     timings["runs_elapsed_s"] = time.perf_counter() - t
-    cos = {c["v_kmh"]: r for c, r in zip(cases, runs) if c["kind"] == "cosim"}
-    mono = {(c["v_kmh"], c["L"]): r for c, r in zip(cases, runs) if c["kind"] == "monolithic"}
     return cos, mono
-
 
 
 def fig16(speeds, cos, profile, p_ours, p_paper, Hp) -> dict:
@@ -225,14 +223,15 @@ def dynamic_checks(speeds, cos, mono, f15, f16, f18) -> list:
     return checks
 
 
-def _settings(mesh_size, quick, jobs, speeds, detail, seps, sep_speeds, cos, span0, span, fit, p_ours,
+def _settings(mesh_size, quick, executor, speeds, detail, seps, sep_speeds, cos, span0, span, fit, p_ours,
               p_paper) -> dict:
     x0, x1 = D["x_start_m"], D["x_end_m"]
     a_win, b_win = D["window_m"]
     sc_run = cos[float(speeds[0])]
     settings = {
         "design": "seed", "mesh_size_m": mesh_size, "dt_s": D["dt_s"], "lowpass_hz": D["lowpass_hz"],
-        "quick": bool(quick), "jobs": jobs, "speeds_kmh": list(speeds), "detail_speeds_kmh": list(detail),
+        "quick": bool(quick), "jobs": executor.workers, "executor": executor.name,
+        "fe_cases_folder": "dynamic_cases", "speeds_kmh": list(speeds), "detail_speeds_kmh": list(detail),
         "separations_m": list(seps), "separation_speeds_kmh": list(sep_speeds), "x_start_m": x0, "x_end_m": x1, "window_m": [a_win, b_win],
         "window_s_per_speed": {str(v): cos[float(v)].get("window_s") for v in speeds},
         "fig15_span_m": [span0, span0 + span],
@@ -257,8 +256,8 @@ def _settings(mesh_size, quick, jobs, speeds, detail, seps, sep_speeds, cos, spa
     return settings
 
 
-def _run_timings(timings: dict, speeds, cos, mono, jobs: int, t0: float) -> None:
-    walls_c = [r.get("wall_s", 0.0) for r in cos.values()]
+def _run_timings(timings: dict, speeds, cos, mono, workers: int, t0: float) -> None:
+    walls_c = [r.get("wall_s") or 0.0 for r in cos.values()]
     walls_m = [r.get("wall_s", 0.0) for r in mono.values()]
     timings.update({
         "cosim_wall_s": {str(int(v)): cos[float(v)].get("wall_s") for v in speeds},
@@ -268,14 +267,15 @@ def _run_timings(timings: dict, speeds, cos, mono, jobs: int, t0: float) -> None
         "monolithic_wall_sum_s": float(sum(walls_m)),
         "monolithic_ms_per_step_mean": float(np.mean([r["ms_per_step"] for r in mono.values()
                                                       if "ms_per_step" in r])) if mono else None,
-        "parallel_efficiency": float((sum(walls_c) + sum(walls_m)) / (jobs * timings["runs_elapsed_s"])),
+        "parallel_efficiency": float((sum(walls_c) + sum(walls_m)) / (workers * timings["runs_elapsed_s"])),
         "load_average_at_end": list(os.getloadavg()),
         "total_s": time.perf_counter() - t0,
     })
 
 
 def paper_dynamic(out_dir, mesh_size: float = DEFAULT_MESH_SIZE, progress: bool = True, model=None,
-                  jobs: int = 2, quick: bool = False, results: dict | None = None, **kw) -> dict:
+                  jobs: int = 2, quick: bool = False, results: dict | None = None, scheduler: str | None = None,
+                  dask_local: int | None = None, **kw) -> dict:
     """The paper's dynamic figures: sigma of the contact force vs speed (Fig. 16) with the
     harmonics and histories of Figs. 14-15 at 200, 250, 300 and 350 km/h from the same FE
     co-simulations, and the trailing pantograph's sigma vs separation (Fig. 18) from the
@@ -284,13 +284,20 @@ def paper_dynamic(out_dir, mesh_size: float = DEFAULT_MESH_SIZE, progress: bool 
     computed with the same mesh, else recomputed) and with the paper's own values.
 
     Writes fig14_harmonics.png, fig15_time_history.png, fig16_sigma_vs_speed.png and
-    fig18_sigma_vs_separation.png into ``out_dir``. The FE runs go to ``jobs`` worker
-    processes. ``quick``: 3 speeds (200, 300, 350 km/h) and 2 separations (20, 60 m) at
-    300 and 350 km/h, for the tests. Returns the numbers (JSON-ready).
+    fig18_sigma_vs_separation.png into ``out_dir``, the co-simulations' cases into
+    ``out_dir/dynamic_cases`` (a study folder: a second run skips the cases done). The FE runs
+    go to ``jobs`` local worker processes, or to a Dask cluster (``scheduler``'s address, or
+    ``dask_local`` workers started here). ``quick``: 3 speeds (200, 300, 350 km/h) and 2
+    separations (20, 60 m) at 300 and 350 km/h, for the tests. Returns the numbers
+    (JSON-ready).
     """
     mesh_size = check_mesh_size(mesh_size)
     jobs = check_jobs(jobs)
-    out = Path(out_dir)
+    with make_executor(jobs, scheduler, dask_local) as executor:  # the workers start while ASM2 is fitted
+        return _paper_dynamic(Path(out_dir), mesh_size, progress, model, quick, results, executor)
+
+
+def _paper_dynamic(out: Path, mesh_size: float, progress: bool, model, quick: bool, results, executor) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     timings: dict = {"load_average_at_start": list(os.getloadavg())}
@@ -314,7 +321,7 @@ def paper_dynamic(out_dir, mesh_size: float = DEFAULT_MESH_SIZE, progress: bool 
     steady_paper = {v: cm.steady_contact_forces(profile, v / 3.6, p_paper, Hp,
                                                 mean_force=float(cm.max_mean_contact_force(v))) for v in detail}
 
-    cos, mono = fe_runs(speeds, sep_speeds, seps, steady, span, mesh_size, jobs, progress, timings)
+    cos, mono = fe_runs(speeds, sep_speeds, seps, steady, span, mesh_size, executor, out, progress, timings)
     res: dict = {"fig16": fig16(speeds, cos, profile, p_ours, p_paper, Hp)}
     f14, f15, span0 = fig14_15(detail, cos, steady, steady_paper, span)
     res["fig14"] = {str(v): d for v, d in f14.items()}
@@ -337,9 +344,9 @@ def paper_dynamic(out_dir, mesh_size: float = DEFAULT_MESH_SIZE, progress: bool 
     timings["figures_s"] = time.perf_counter() - t
 
     checks = dynamic_checks(speeds, cos, mono, f15, res["fig16"], f18)
-    res["settings"] = _settings(mesh_size, quick, jobs, speeds, detail, seps, sep_speeds, cos, span0, span, fit,
+    res["settings"] = _settings(mesh_size, quick, executor, speeds, detail, seps, sep_speeds, cos, span0, span, fit,
                                 p_ours, p_paper)
-    _run_timings(timings, speeds, cos, mono, jobs, t0)
+    _run_timings(timings, speeds, cos, mono, executor.workers, t0)
     res["timings"] = timings
     res["checks"] = checks
     res["figures"] = figures

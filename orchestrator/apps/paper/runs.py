@@ -1,14 +1,19 @@
-"""The FE runs of the dynamic part of ``pcosim paper``: co-simulations of the shipped FE
-scenario and runs of the monolithic solver, in a pool of worker processes (each function is
-module-level so that it can be pickled; every worker imports the models and loads its FMUs
-itself)."""
+"""The FE runs of the dynamic part of ``pcosim paper``, on the study runner's workers (local
+processes or a Dask cluster):
+
+- the co-simulations of ``scenarios/fe_single.toml``, one per speed, are a study
+  (:func:`cosim_study`) run by :func:`~orchestrator.study.run_study` into the output
+  folder's ``dynamic_cases/`` (a second run skips the cases done); :func:`cosim_result`
+  reads a case's summary and records back;
+- the monolithic FE runs of two pantographs are tasks of :func:`monolithic_task` on the same
+  workers (the models are built on the worker, nothing travels but the numbers).
+"""
 from __future__ import annotations
 
-import multiprocessing as mp
+import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -18,12 +23,12 @@ from catenary_model.fe import FEMonolithic, assemble, load_design
 from pantograph_model import PantographParameters
 
 from ...build import REPO_ROOT
-from ...run import run_scenario
-from ...scenario import load_scenario
+from ...execution import blas_threads
 from ...stats import harmonics_of_record, lowpass
+from ...study import parse_study, run_study
 from .reference import DYNAMIC, SCENARIO
 
-__all__ = ["cosim_case", "monolithic_case", "run_cases"]
+__all__ = ["cosim_study", "cosim_result", "run_cosims", "monolithic_case", "monolithic_task", "run_monolithic"]
 
 _WORKER_MODELS: dict = {}  # mesh size -> assembled FE model of the seed line, per worker process
 
@@ -34,50 +39,88 @@ def _worker_model(mesh: float):
     return _WORKER_MODELS[mesh]
 
 
-def cosim_case(v_kmh: float, mesh: float, build_dir, harmonics=None, span_length: float | None = None) -> dict:
-    """One co-simulation of ``scenarios/fe_single.toml`` (CatenaryFE + Pantograph3Mass FMUs,
-    iterative coupling) at v_kmh with F_m of Eq. 41 on the catenary and as the pantograph's
-    uplift, from x = 130 m to 1820 m, evaluated over x in [455, 1625] m. With ``harmonics``
-    (harmonic numbers of the span, ``span_length`` [m], default the seed line's) also the FE
-    force's harmonics over the window (full rate) and its
-    20 Hz low-passed record there (every ``record_decimation``-th step)."""
-    t_wall = time.perf_counter()
+def cosim_study(speeds_kmh, mesh: float):
+    """The study of the co-simulations: ``scenarios/fe_single.toml`` (CatenaryFE +
+    Pantograph3Mass FMUs, iterative coupling) at each speed, with F_m of Eq. 41 on the
+    catenary and as the pantograph's uplift, from x = 130 m until the pantograph reaches
+    1820 m, evaluated while it is in [455, 1625] m (20 Hz low-pass), FE elements of ``mesh``
+    [m]. Returns (the study, its data as a study file holds it)."""
     D = DYNAMIC
-    v, Fm, dt = v_kmh / 3.6, float(cm.max_mean_contact_force(v_kmh)), D["dt_s"]
     x0, x1 = D["x_start_m"], D["x_end_m"]
     a, b = D["window_m"]
-    n_steps = int(round((x1 - x0) / v / dt))
-    stop = round(n_steps * dt, 9)
-    sc = load_scenario(REPO_ROOT / SCENARIO)
-    sc = sc.with_parameters({"catenary.speed": v, "catenary.F_mean": Fm, "pantograph.F_static": Fm,
-                             "catenary.x_start": x0, "catenary.mesh_size": mesh})
-    sc = sc.with_run(stop_time=stop, step=dt)
-    sc = replace(sc, evaluation=replace(sc.evaluation, start=(a - x0) / v, end=(b - x0) / v,
-                                        lowpass_hz=D["lowpass_hz"]))
-    res = run_scenario(sc, build_dir=build_dir, progress=False, write_plots=False)
-    st = res.statistics["pantograph"]
-    summ = res.summary
-    out = {"kind": "cosim", "v_kmh": float(v_kmh), "F_mean_N": Fm, "status": res.outcome.status,
-           "message": res.outcome.message, "steps": int(res.outcome.steps),
-           "simulated_s": float(res.time[-1]) if res.time.size else 0.0, "stop_time_s": stop,
-           "window_s": [sc.evaluation.start, sc.evaluation.end],
-           "algorithm": summ["settings"]["algorithm"], "tolerance": summ["settings"]["tolerance"],
-           "iterations_per_step": summ["iterations_per_step"],
-           "run_wall_s": float(res.outcome.wall_time), "setup_s": float(summ["setup_time_s"])}
+    dt = D["dt_s"]
+    data = {
+        "title": "pcosim paper: FE co-simulations, sigma against speed (Figs. 14-16)",
+        "base": SCENARIO,
+        "vary": [{"name": "catenary.speed", "values": [v / 3.6 for v in speeds_kmh]}],  # m/s
+        "derived": {
+            "catenary.F_mean": "0.00097 * (catenary.speed * 3.6)**2 + 70",  # Eq. 41, v in km/h
+            "pantograph.F_static": "catenary.F_mean",
+            "catenary.x_start": repr(x0),
+            "catenary.mesh_size": repr(float(mesh)),
+            "run.step": repr(dt),
+            # a whole number of steps from x_start to x_end
+            "run.stop_time": f"round(round(({x1!r} - {x0!r}) / catenary.speed / {dt!r}) * {dt!r}, 9)",
+            "evaluation.start": f"({a!r} - {x0!r}) / catenary.speed",
+            "evaluation.end": f"({b!r} - {x0!r}) / catenary.speed",
+            "evaluation.lowpass_hz": repr(D["lowpass_hz"]),
+        },
+    }
+    return parse_study(data, REPO_ROOT, where="pcosim paper's co-simulation study"), data
+
+
+def cosim_result(row: dict, folder: Path, harmonics=None, span_length: float | None = None) -> dict:
+    """A co-simulation's numbers from its row of the study's table and its case folder:
+    statistics over the window, settings and timings; with ``harmonics`` (harmonic numbers of
+    the span, ``span_length`` [m], default the seed line's) also the FE force's harmonics
+    over the window (full rate) and its 20 Hz low-passed record there (every
+    ``record_decimation``-th step)."""
+    D = DYNAMIC
+    v = row["catenary.speed"]
+    out = {"kind": "cosim", "v_kmh": float(round(v * 3.6, 9)), "F_mean_N": row["catenary.F_mean"],
+           "status": row["status"], "message": row["message"]}
+    try:
+        summ = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return out
+    sett = summ.get("settings", {})
+    out.update({"steps": int(summ.get("steps", 0)), "simulated_s": float(summ.get("simulated_time_s", 0.0)),
+                "stop_time_s": row["run.stop_time"], "window_s": [row["evaluation.start"], row["evaluation.end"]],
+                "algorithm": sett.get("algorithm"), "tolerance": sett.get("tolerance"),
+                "iterations_per_step": summ.get("iterations_per_step"),
+                "run_wall_s": summ.get("wall_time_s"), "setup_s": summ.get("setup_time_s"),
+                "wall_s": (summ.get("study_case") or {}).get("wall_time_s")})
+    st = (summ.get("pantographs") or {}).get("pantograph", {})
     for key in ("std", "mean", "max", "min", "contact_loss_pct", "uplift_max_m", "window_check"):
         out[key] = st.get(key)
-    if harmonics is not None and res.time.size > 8:
-        t, x, F = res.time, res.data["catenary.x_1"], res.data["pantograph.F_contact"]
-        sel = (x >= a) & (x <= b)
-        span = load_design("seed").span_length if span_length is None else span_length
-        Fn, F0 = harmonics_of_record(x[sel], F[sel], span, harmonics)
-        dec = D["record_decimation"]
-        out["harmonics"] = {"n": [int(k) for k in harmonics], "F_n": Fn, "mean_N": float(F0)}
-        out["record"] = {"x": x[sel][::dec].copy(), "F_lp": lowpass(t, F, D["lowpass_hz"])[sel][::dec].copy(),
-                         "decimation": dec}
-        out["x_speed_check_m"] = float(np.max(np.abs(x - (x0 + v * t))))  # x_1 = x_start + v t
-    out["wall_s"] = time.perf_counter() - t_wall
+    if harmonics is not None and (folder / "results.npz").is_file():
+        with np.load(folder / "results.npz") as z:
+            t, x, F = z["time"], z["catenary.x_1"], z["pantograph.F_contact"]
+        if t.size > 8:
+            a, b = D["window_m"]
+            sel = (x >= a) & (x <= b)
+            span = load_design("seed").span_length if span_length is None else span_length
+            Fn, F0 = harmonics_of_record(x[sel], F[sel], span, harmonics)
+            dec = D["record_decimation"]
+            out["harmonics"] = {"n": [int(k) for k in harmonics], "F_n": Fn, "mean_N": float(F0)}
+            out["record"] = {"x": x[sel][::dec].copy(), "F_lp": lowpass(t, F, D["lowpass_hz"])[sel][::dec].copy(),
+                             "decimation": dec}
+            out["x_speed_check_m"] = float(np.max(np.abs(x - (D["x_start_m"] + v * t))))  # x_1 = x_start + v t
     return out
+
+
+def run_cosims(speeds_kmh, mesh: float, harmonics: dict, span: float, out_dir: Path, executor,
+               progress: bool) -> tuple[dict, object]:
+    """Run the co-simulation study on ``executor`` into ``out_dir``; ({speed [km/h]: numbers},
+    the study's result). ``harmonics``: {speed: harmonic numbers} for the detail speeds."""
+    study, _ = cosim_study(speeds_kmh, mesh)
+    res = run_study(study, out_dir, executor=executor, progress=progress)
+    if res.interrupted:  # the finished cases are kept in out_dir
+        raise KeyboardInterrupt
+    cos = {}
+    for v, row in zip(speeds_kmh, res.rows):
+        cos[float(v)] = cosim_result(row, out_dir / "cases" / row["key"], harmonics.get(v), span)
+    return cos, res
 
 
 def monolithic_case(v_kmh: float, L: float, mesh: float) -> dict:
@@ -120,43 +163,37 @@ def monolithic_case(v_kmh: float, L: float, mesh: float) -> dict:
             "wall_s": time.perf_counter() - t_wall}
 
 
-def _run_case(case: dict) -> dict:
-    kw = {k: v for k, v in case.items() if k not in ("kind", "cost")}
-    return (cosim_case if case["kind"] == "cosim" else monolithic_case)(**kw)
-
-
-def _label(case: dict) -> str:
-    if case["kind"] == "cosim":
-        return f"co-sim {case['v_kmh']:g} km/h"
-    return f"monolithic {case['v_kmh']:g} km/h L={case['L']:g} m"
-
-
-def run_cases(cases: list[dict], jobs: int = 2, progress: bool = True) -> list[dict]:
-    """Run the cases ({"kind": "cosim" | "monolithic", the arguments of :func:`cosim_case` or
-    :func:`monolithic_case`, "cost": an estimate}) in a pool of ``jobs`` processes (spawned:
-    every worker imports the models and loads its FMUs itself), the costliest first, with a
-    progress bar over the completed runs on stderr. A run that raises gives
-    {"status": "error", "message": ...}. Results in the order of ``cases``."""
-    order = sorted(range(len(cases)), key=lambda i: -cases[i].get("cost", 0.0))
-    out: list = [None] * len(cases)
-    bar = tqdm(total=len(cases), desc="paper, dynamic runs", unit="run", file=sys.stderr,
-               disable=not progress, dynamic_ncols=True)
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"))
+def monolithic_task(task: dict, blobs: dict) -> dict:
+    """A worker's run of :func:`monolithic_case` for ``task`` ({index, v_kmh, L, mesh}); a run
+    that raises gives {"status": "error", "message": ...}."""
     try:
-        futures = {pool.submit(_run_case, cases[i]): i for i in order}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                out[i] = fut.result()
-            except Exception as exc:  # noqa: BLE001 -- reported in paper.json, the others go on
-                out[i] = {"kind": cases[i]["kind"], "status": "error",
-                          "message": f"{type(exc).__name__}: {exc}".splitlines()[0]}
-            bar.set_postfix_str(f"{_label(cases[i])}: {out[i].get('wall_s', 0.0):.0f} s", refresh=False)
+        with blas_threads():
+            out = monolithic_case(task["v_kmh"], task["L"], task["mesh"])
+    except Exception as exc:  # noqa: BLE001 -- reported in paper.json, the others go on
+        out = {"kind": "monolithic", "v_kmh": task["v_kmh"], "L_m": task["L"], "status": "error",
+               "message": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+    out["index"] = task["index"]
+    return out
+
+
+def run_monolithic(cases: list[tuple[float, float]], mesh: float, executor, progress: bool) -> dict:
+    """The monolithic runs of ``cases`` ((speed [km/h], L [m]) pairs) on ``executor``, the
+    longest first, with a progress bar on stderr: {(speed, L): numbers}."""
+    x0, x1 = DYNAMIC["x_start_m"], DYNAMIC["x_end_m"]
+    tasks = [{"index": i, "v_kmh": float(v), "L": float(L), "mesh": float(mesh)} for i, (v, L) in enumerate(cases)]
+    tasks.sort(key=lambda t: -(x1 - x0 - t["L"]) / t["v_kmh"])
+    out: dict = {}
+    bar = tqdm(total=len(tasks), desc="paper, monolithic runs", unit="run", file=sys.stderr,
+               disable=not progress, dynamic_ncols=True)
+    try:
+        for r in executor.map_unordered(tasks, {}, fn=monolithic_task):
+            v, L = cases[r.pop("index")]
+            out[(float(v), float(L))] = r
+            bar.set_postfix_str(f"{v:g} km/h L={L:g} m: {r.get('wall_s', 0.0):.0f} s", refresh=False)
             bar.update(1)
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
+        executor.cancel()
         raise
     finally:
         bar.close()
-    pool.shutdown(wait=True)
     return out

@@ -8,6 +8,7 @@ from catenary_model.fe import check_mesh_size
 from pantograph_model.base import ParameterError
 
 from ..common import out_dir
+from ..study import check_workers
 from .reference import JOBS_RANGE
 
 __all__ = ["fmt", "check_table", "static_tables", "dynamic_tables", "cmd_paper"]
@@ -40,12 +41,13 @@ def static_tables(s: dict, mesh_size: float, folder) -> list[str]:
     return lines
 
 
-def dynamic_tables(d: dict, mesh_size: float, jobs: int, quick: bool, folder) -> list[str]:
+def dynamic_tables(d: dict, mesh_size: float, quick: bool, folder) -> list[str]:
     """The dynamic part's summary, its Fig. 16, 14-15 and 18 tables and its comparison table,
     from its numbers ``d``."""
     lines = []
     tm = d["timings"]
-    lines.append(f"paper, dynamic part (seed line, mesh {mesh_size:g} m, {jobs} job(s)"
+    workers = f"{d['settings']['jobs']} {d['settings']['executor']} worker(s)"
+    lines.append(f"paper, dynamic part (seed line, mesh {mesh_size:g} m, {workers}"
                  f"{', quick' if quick else ''}, {tm['total_s']:.1f} s): {', '.join(d['figures'])}, "
                  f"paper.json in {folder}/")
     f16 = d["fig16"]
@@ -76,9 +78,10 @@ def dynamic_tables(d: dict, mesh_size: float, jobs: int, quick: bool, folder) ->
                      f"{fmt(g['mean_ratio_fe_to_asm2']):>8} {fmt(g['correlation_fe_asm2']):>6} "
                      f"{fmt(g['fe_L_of_min_sigma_m']):>8} {fmt(g['asm2_L_of_min_sigma_at_fe_points_m']):>10}")
     lines += check_table(d["checks"])
-    lines.append(f"  runs: {tm['runs_elapsed_s']:.0f} s elapsed on {jobs} job(s) (co-simulations "
+    lines.append(f"  runs: {tm['runs_elapsed_s']:.0f} s elapsed on {workers} (co-simulations "
                  f"{tm['cosim_wall_sum_s']:.0f} s, monolithic {tm['monolithic_wall_sum_s']:.0f} s of worker time; "
-                 f"load average at start {tm['load_average_at_start'][0]:.2f})")
+                 f"load average at start {tm['load_average_at_start'][0]:.2f}); the co-simulations' "
+                 f"cases in {folder}/{d['settings']['fe_cases_folder']}/")
     return lines
 
 
@@ -94,12 +97,13 @@ def cmd_paper(a) -> int:
     jlo, jhi = JOBS_RANGE
     if not jlo <= a.jobs <= jhi:
         raise ParameterError(f"--jobs must be in [{jlo}, {jhi}] (got {a.jobs})")
+    check_workers(a)
     out = out_dir(a.out)
     doc = write_paper(out, parts=parts, mesh_size=a.mesh_size, progress=not a.no_progress,
-                      jobs=a.jobs, quick=a.quick)
+                      jobs=a.jobs, quick=a.quick, scheduler=a.scheduler, dask_local=a.dask_local)
 
     if "static" in parts:
         print("\n".join(static_tables(doc["static"], a.mesh_size, out)))
     if "dynamic" in parts:
-        print("\n".join(dynamic_tables(doc["dynamic"], a.mesh_size, a.jobs, a.quick, out)))
+        print("\n".join(dynamic_tables(doc["dynamic"], a.mesh_size, a.quick, out)))
     return 0
