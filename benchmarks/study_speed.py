@@ -3,9 +3,10 @@
     python benchmarks/study_speed.py [--cases 8] [--repeat 3]
 
 Runs one ASM2 speed sweep (``--cases`` speeds from 200 km/h in steps of 20 km/h, 20 s each)
-serially in this process, on 2 local worker processes, and on a 2-worker Dask LocalCluster
-started for it, the three in turn, ``--repeat`` times (this machine's speed drifts from one
-minute to the next: each repetition's speed-up is over its own serial run). Reported for
+serially, on 2 local worker processes, and on a 2-worker Dask LocalCluster started for it,
+each run in a fresh interpreter as ``pcosim study`` would be (the study runner imported
+before the clock starts), the three in turn, ``--repeat`` times (this machine's speed drifts
+from one minute to the next: each repetition's speed-up is over its own serial run). Reported for
 each: the wall times (from the call to the written table, start-up of the workers
 included), the speed-ups over the serial run (their median, smallest and largest), and the
 overhead per case: (wall time x workers - the cases' own run times) / cases, i.e. what
@@ -18,27 +19,45 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import subprocess
+import sys
 import tempfile
-import time
 from pathlib import Path
 
 from orchestrator.build import REPO_ROOT
-from orchestrator.study import run_study
-from orchestrator.study.execute import DaskExecutor, ProcessExecutor
 
 MODES = (("serial", {}), ("processes_2", {"jobs": 2}), ("dask_local_2", {"dask_local": 2}))
 
+_RUN = r"""
+import json, sys, time
+from orchestrator.study import run_study
+t0 = time.perf_counter()
+res = run_study(sys.argv[1], sys.argv[2], progress=False, **json.loads(sys.argv[3]))
+wall = time.perf_counter() - t0
+print(json.dumps({"wall_s": wall, "workers": res.workers, "cases_run_s": sum(r["wall_time_s"] for r in res.rows),
+                  "completed": sum(r["status"] == "completed" for r in res.rows)}))
+"""
 
-def _start_times() -> dict:
-    t = time.perf_counter()
-    with ProcessExecutor(2) as ex:
-        for f in ex._futures:  # the start-up calls: done when each worker has imported the modules
-            f.result()
-        processes = time.perf_counter() - t
-    t = time.perf_counter()
-    with DaskExecutor(local=2):
-        dask = time.perf_counter() - t
-    return {"processes_2": round(processes, 3), "dask_local_2": round(dask, 3)}
+_START = r"""
+import json, time
+from orchestrator.study.execute import DaskExecutor, ProcessExecutor
+t = time.perf_counter()
+with ProcessExecutor(2) as ex:
+    for f in ex._futures:  # the start-up calls: done when each worker has imported the modules
+        f.result()
+    processes = time.perf_counter() - t
+    method = ex.start_method
+t = time.perf_counter()
+with DaskExecutor(local=2):
+    dask = time.perf_counter() - t
+print(json.dumps({"processes_2": round(processes, 3), "processes_start_method": method,
+                  "dask_local_2": round(dask, 3)}))
+"""
+
+
+def _child(code: str, *args: str) -> dict:
+    r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, check=True)
+    return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -58,17 +77,13 @@ range = {{ start = 200, stop = {200 + 20 * (a.cases - 1)}, step = 20, unit = "km
         for k in range(a.repeat):
             rep = {}
             for name, kw in MODES:
-                t0 = time.perf_counter()
-                res = run_study(p, d / f"{name}_{k}", progress=False, **kw)
-                wall = time.perf_counter() - t0
-                own = sum(r["wall_time_s"] for r in res.rows)
-                rep[name] = {"wall_s": wall, "workers": res.workers, "cases_run_s": own,
-                             "overhead_per_case_s": (wall * res.workers - own) / a.cases,
-                             "completed": sum(r["status"] == "completed" for r in res.rows)}
+                r = _child(_RUN, str(p), str(d / f"{name}_{k}"), json.dumps(kw))
+                r["overhead_per_case_s"] = (r["wall_s"] * r["workers"] - r["cases_run_s"]) / a.cases
+                rep[name] = r
             for r in rep.values():
                 r["speed_up"] = rep["serial"]["wall_s"] / r["wall_s"]
             reps.append(rep)
-        out = {"cases": a.cases, "repeat": a.repeat, "runs": {}, "worker_start_s": _start_times()}
+        out = {"cases": a.cases, "repeat": a.repeat, "runs": {}, "worker_start_s": _child(_START)}
         for name, _ in MODES:
             rows = [r[name] for r in reps]
             su = [r["speed_up"] for r in rows]

@@ -25,7 +25,8 @@ import threading
 import time
 from pathlib import Path
 
-__all__ = ["digest", "make_task", "run_task", "make_executor", "Executor", "SerialExecutor", "ProcessExecutor",
+__all__ = ["digest", "make_task", "run_task", "make_executor", "start_method", "Executor", "SerialExecutor",
+           "ProcessExecutor",
            "DaskExecutor", "WARM_MODULES", "LOCAL_WORKER_ENVIRON"]
 
 #: What a local worker imports when it starts, before its first task: the run's modules.
@@ -171,6 +172,17 @@ def _init_worker(root: str):
         importlib.import_module(m)
 
 
+def start_method() -> str:
+    """How local workers start: 'fork' where the platform has it and this process runs a
+    single thread (the copy is then consistent, and a worker starts in milliseconds with
+    the client's modules imported), else 'spawn' (a fresh interpreter that imports the
+    run's modules anew)."""
+    import multiprocessing
+    if "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
 def _started() -> int:
     return os.getpid()
 
@@ -180,8 +192,8 @@ def _call(fn, task):
 
 
 class ProcessExecutor(Executor):
-    """``jobs`` local worker processes (spawned: a clean interpreter each), started now. The
-    FMUs and files are written once to a folder of the executor's, which the workers read.
+    """``jobs`` local worker processes (started as :func:`start_method` says), started now.
+    The FMUs and files are written once to a folder of the executor's, which the workers read.
     After :meth:`cancel`, closing ends the workers (SIGTERM: a running case ends between FMU
     calls) instead of waiting for the tasks they hold."""
 
@@ -193,8 +205,9 @@ class ProcessExecutor(Executor):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
         self.workers = jobs
+        self.start_method = start_method()
         self._root = Path(tempfile.mkdtemp(prefix="pcosim-blobs-"))
-        self._pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+        self._pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context(self.start_method),
                                          initializer=_init_worker, initargs=(str(self._root),))
         self._futures = [self._pool.submit(_started) for _ in range(jobs)]  # every worker starts now
 

@@ -317,3 +317,12 @@ def test_ctrl_c_on_local_processes_keeps_the_finished_cases(tmp_path, fmu_dir):
     status = [r["status"] for r in _table(out)]
     assert status[0] == "completed" and status.count("not run") >= 3
     assert set(status) <= {"completed", "interrupted", "not run"}
+
+
+def test_local_workers_fork_only_a_single_threaded_client():
+    """Local workers are forked from a client that runs one thread (a consistent copy, no
+    imports to repeat) and spawned from one that runs more."""
+    code = ("import threading\nfrom orchestrator.study.execute import start_method\nprint(start_method())\n"
+            "e = threading.Event()\nt = threading.Thread(target=e.wait)\nt.start()\nprint(start_method())\ne.set()\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stdout.split() == ["fork", "spawn"], done.stderr
