@@ -43,8 +43,7 @@ import json, time
 from orchestrator.study.execute import DaskExecutor, ProcessExecutor
 t = time.perf_counter()
 with ProcessExecutor(2) as ex:
-    for f in ex._futures:  # the start-up calls: done when each worker has imported the modules
-        f.result()
+    ex.wait_until_started()
     processes = time.perf_counter() - t
     method = ex.start_method
 t = time.perf_counter()

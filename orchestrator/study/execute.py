@@ -209,7 +209,12 @@ class ProcessExecutor(Executor):
         self._root = Path(tempfile.mkdtemp(prefix="pcosim-blobs-"))
         self._pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context(self.start_method),
                                          initializer=_init_worker, initargs=(str(self._root),))
-        self._futures = [self._pool.submit(_started) for _ in range(jobs)]  # every worker starts now
+        self._starts = [self._pool.submit(_started) for _ in range(jobs)]  # every worker starts now
+        self._futures = []
+
+    def wait_until_started(self) -> list[int]:
+        """Wait until every worker has started (its modules imported); their process ids."""
+        return [f.result() for f in self._starts]
 
     def map_unordered(self, tasks, blobs, fn=run_task):
         from concurrent.futures import as_completed
