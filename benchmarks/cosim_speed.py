@@ -2,7 +2,7 @@
 
     python benchmarks/cosim_speed.py [--quick]
 
-Target: the two-pantograph ASM2 scenario at least 20 times faster than real time.
+Target: the two-pantograph ASM2 scenario at least 60 times faster than real time.
 Also: the cost of one FMU call of each kind, through fmpy, for the FMUs of the scenarios.
 """
 from __future__ import annotations
@@ -68,6 +68,7 @@ def main() -> None:
         result = {"fmu_calls": call_costs(fmu_dir)}
         for name in ("asm2_single", "asm2_double"):
             sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml")
+            sc = sc.with_run(error_estimate=False)
             if args.quick:
                 sc = sc.with_run(stop_time=10.0)
             clear_fit_cache()  # the set-up time includes fitting the receptances
@@ -90,8 +91,8 @@ def main() -> None:
                 "iterations_per_step": s["iterations_per_step"]["mean"],
                 "real_time_factor": round(s["real_time_factor"], 2),
             }
-        result["target"] = "asm2_double at least 20x faster than real time"
-        result["met"] = result["asm2_double"]["real_time_factor"] >= 20.0
+        result["target"] = "asm2_double at least 60x faster than real time"
+        result["met"] = result["asm2_double"]["real_time_factor"] >= 60.0
     print(json.dumps(result, indent=2))
 
 

@@ -2,12 +2,13 @@
 
     python benchmarks/fe_speed.py [--mesh-size M] [--quick] [--cases c1,c2,...]
 
-Target: the seed line (30 spans, 300 km/h, dt = 1 ms, the whole line) as
-an iterative co-simulation with one pantograph at least as fast as real time on this 2-core
-machine (simulated seconds >= wall seconds). Also reported: two pantographs (L = 200 m),
-the monolithic in-process solver beside each (the cost of FMI and of the coupling
-iterations), set-up time (target under 10 s), peak memory, and the cost of one banded
-triangular solve pair of K_eff, the floor a step cannot go below.
+Targets, on the seed line (30 spans, 300 km/h, dt = 1 ms, the whole line), iterative
+coupling: one pantograph co-simulated at least twice as fast as real time on this 2-core
+machine (simulated seconds >= 2 x wall seconds), two pantographs (L = 200 m) at least 1.5
+times, and each co-simulation at most 1.15 times the wall time of the monolithic in-process
+solver beside it, measured in the same run (the cost of FMI and of the coupling); set-up
+under 10 s. Also reported: peak memory, and the cost of one banded triangular solve pair of
+K_eff, the floor a step cannot go below.
 
 Every case runs in its own Python process, so its peak memory (ru_maxrss) is its own.
 """
@@ -78,7 +79,7 @@ def case_cosim(mesh: float, quick: bool, n_pan: int) -> dict:
     params = {"catenary.mesh_size": mesh, "catenary.x_start": x0, "catenary.F_mean": F_M}
     for p in sc.pantographs:
         params[f"{p.name}.F_static"] = F_M
-    sc = sc.with_parameters(params).with_run(stop_time=T)
+    sc = sc.with_parameters(params).with_run(stop_time=T, error_estimate=False)
     res = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     s = res.summary
     wall = s["wall_time_s"]
@@ -147,11 +148,20 @@ def main(argv=None) -> int:
             results[case] = {"error": p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"}
         else:
             results[case] = json.loads(p.stdout.strip().splitlines()[-1])
-    c1 = results.get("cosim_1", {})
+    def rate(case):
+        return results.get(case, {}).get("simulated_per_wall") or 0.0
+
+    def over_monolithic(n):
+        c, m = results.get(f"cosim_{n}", {}), results.get(f"monolithic_{n}", {})
+        return round(c["wall_s"] / m["wall_s"], 3) if "wall_s" in c and "wall_s" in m else None
+    ratios = {n: over_monolithic(n) for n in (1, 2)}
     out = {"line": "seed, 30 spans x 65 m, 300 km/h, dt = 1 ms, iterative coupling", "mesh_size_m": a.mesh_size,
            "quick": a.quick, "cases": results,
-           "target_cosim_1_real_time": {"simulated_per_wall": c1.get("simulated_per_wall"),
-                                        "met": (c1.get("simulated_per_wall") or 0) >= 1.0},
+           "target_cosim_1_twice_real_time": {"simulated_per_wall": rate("cosim_1"), "met": rate("cosim_1") >= 2.0},
+           "target_cosim_2_1.5x_real_time": {"simulated_per_wall": rate("cosim_2"), "met": rate("cosim_2") >= 1.5},
+           "target_cosim_over_monolithic_wall_at_most_1.15": {
+               "one_pantograph": ratios[1], "two_pantographs": ratios[2],
+               "met": all(r is not None and r <= 1.15 for r in ratios.values())},
            "target_setup_under_10_s": {"max_setup_s": max((r.get("setup_s", 0) for r in results.values()), default=None),
                                        "met": all(r.get("setup_s", 0) < 10 for r in results.values())}}
     print(json.dumps(out, indent=2))

@@ -66,7 +66,7 @@ def build(out: Path) -> dict[str, Path]:
 def write_scenario(out: Path, paths: dict[str, Path]) -> Path:
     lines = ['title = "master overhead: two trivial FMUs in a loop"',
              "connections = [" + ", ".join(f'["{a}", "{b}"]' for a, b in CONNECTIONS) + "]",
-             "", "[run]", f"stop_time = {N_STEPS * STEP!r}", f"step = {STEP!r}", ""]
+             "", "[run]", f"stop_time = {N_STEPS * STEP!r}", f"step = {STEP!r}", "error_estimate = false", ""]
     for inst, path in paths.items():
         lines += ["[[instances]]", f'name = "{inst}"', f'fmu = "{path.as_posix()}"', ""]
     p = out / "overhead.toml"
@@ -179,8 +179,10 @@ def main() -> None:
         us = lambda s: round(1e6 * s / N_STEPS, 2)  # noqa: E731
         bare_runs = [time_bare(paths) for _ in range(REPEAT)]
         bare, floor = min(b for b, _ in bare_runs), min(f for _, f in bare_runs)
-        ours_j, y_j = best(time_ours, scenario, "jacobi")
-        ours_gs, y_gs = best(time_ours, scenario, "gauss-seidel")
+        # Jacobi and Gauss-Seidel interleaved, so that a change of the machine's load meets both
+        runs = [(time_ours(scenario, "jacobi"), time_ours(scenario, "gauss-seidel")) for _ in range(REPEAT)]
+        ours_j, y_j = min((j for j, _ in runs), key=lambda r: r[0])
+        ours_gs, y_gs = min((g for _, g in runs), key=lambda r: r[0])
         lc, _ = best(time_libcosim, paths, False)
         lc_obs, y_lc = best(time_libcosim, paths, True)
 
@@ -201,6 +203,10 @@ def main() -> None:
         "us_per_step": per_step,
         "overhead_us_per_step": overhead,
         "ratio_libcosim_to_ours_jacobi_overhead": round(overhead["libcosim"] / overhead["ours_jacobi"], 2),
+        "ours_over_libcosim": {"jacobi": round(overhead["ours_jacobi"] / overhead["libcosim"], 3),
+                               "gauss_seidel": round(overhead["ours_gauss_seidel"] / overhead["libcosim"], 3)},
+        "target_ours_over_libcosim_at_most": 0.2,
+        "jacobi_over_gauss_seidel": round(overhead["ours_jacobi"] / overhead["ours_gauss_seidel"], 2),
         "ours_lower": overhead["ours_jacobi"] < overhead["libcosim"]
                       and overhead["ours_gauss_seidel"] < overhead["libcosim"],
         "final_source_y": {"ours_jacobi": y_j, "ours_gauss_seidel": y_gs, "libcosim": y_lc},

@@ -15,10 +15,11 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.analytic import SEED_ASM2
 from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
-from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, contact_parameters, get_reals,
-                                hold_mode, pin_globals, register_table)
+from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, Fmi2Status, StateAndRealIO,
+                                add_step_derivatives, catenary_derivative_rows, catenary_jacobian,
+                                contact_parameters, get_reals, hold_mode, pin_globals, register_table)
 
-_TABLE = CATENARY_INTERFACE + [
+_TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
     ("T", "parameter", "fixed", "N", "string tension", SEED_ASM2.T),
     ("k", "parameter", "fixed", "N/m2", "support stiffness per unit length", SEED_ASM2.k),
     ("mu", "parameter", "fixed", "kg/m", "linear density", SEED_ASM2.mu),
@@ -43,7 +44,7 @@ _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w
 class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
-    FIXED_STEP = True  # canHandleVariableCommunicationStepSize = false: every step as long as the first
+    # steps of any size with one pantograph; with two, the delay lines refuse a changed step
     author = "pcosim"
     description = "ASM2 catenary (string on a visco-elastic layer, Kelvin-Voigt damping) for 1 or 2 moving pantographs"
 
@@ -152,4 +153,5 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
         return True
 
 
+add_step_derivatives(CatenaryASM2, CATENARY_DERIVATIVES, catenary_jacobian)
 pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)

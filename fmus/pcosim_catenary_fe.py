@@ -18,12 +18,13 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
 from catenary_model.fe.design import MAX_DROPPER_LENGTH_SD
-from pcosim_fmu_support import (CATENARY_INTERFACE, Fmi2Status, StateAndRealIO, contact_parameters, hold_mode,
-                                pin_globals, register_table)
+from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, Fmi2Status, StateAndRealIO,
+                                add_step_derivatives, catenary_derivative_rows, catenary_jacobian,
+                                contact_parameters, hold_mode, pin_globals, register_table)
 
 _DESIGNS_OWN = -1  # a tolerance parameter at this value takes the design's
 
-_TABLE = CATENARY_INTERFACE + [
+_TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
     ("uplift_1", "output", "continuous", "m", "uplift of the steady arm nearest to contact point 1, now", 0.0),
     ("uplift_2", "output", "continuous", "m", "uplift of the steady arm nearest to contact point 2, now", 0.0),
@@ -49,7 +50,7 @@ _DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w
 class CatenaryFE(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
-    FIXED_STEP = True  # canHandleVariableCommunicationStepSize = false: every step as long as the first
+    # steps of any size: the model factorises its scheme once per step size
     author = "pcosim"
     description = ("finite-element catenary (tensioned beams, slack droppers, HHT-alpha) for 1 or 2 "
                    "moving pantographs")
@@ -93,7 +94,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
                   if tol.dropper_length_sd > 0 else "")
         self.log(f"design '{design.name}': {design.spans} spans, {self.fe.n_dof} dofs{errors}", Fmi2Status.ok)
         self._extra_state = {"t": 0.0}
-        self._make(1e-3)  # factorised for 1 ms; again at the first step if that differs
+        self._make(1e-3)  # factorised for 1 ms; for another step size when a step first has it
         self._write(self.model.positions(0.0), self.model.outputs())
 
     def _offsets(self):
@@ -136,8 +137,6 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         try:
-            if self.model.n_steps == 0 and abs(step_size - self.model.h) > 1e-12:
-                self._make(step_size)
             F = (self.F_contact_1, self.F_contact_2) if self.n_pantographs == 2 else (self.F_contact_1,)
             self.model.set_inputs(F)
             w = self.model.step(step_size)
@@ -161,4 +160,5 @@ for _name in DERIVED:
     setattr(CatenaryFE, _name, _derived_property(_name))
 CatenaryFE.STATE_SKIP = DERIVED  # derived from the model's state: not saved with it
 
+add_step_derivatives(CatenaryFE, CATENARY_DERIVATIVES, catenary_jacobian)
 pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)

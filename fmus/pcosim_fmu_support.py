@@ -49,7 +49,8 @@ from pythonfmu.enums import Fmi2Status
 
 __all__ = ["register_table", "Fmi2Status", "snapshot", "restore", "LumpedPantographSlave",
            "pin_globals", "hold_mode", "get_reals", "set_reals", "CATENARY_INTERFACE", "contact_parameters",
-           "StateAndRealIO", "INPUT_LIMIT"]
+           "StateAndRealIO", "INPUT_LIMIT", "CATENARY_DERIVATIVES", "step_derivative_rows",
+           "add_step_derivatives"]
 
 
 # --- work-arounds for the native wrapper ----------------------------------------------------------
@@ -143,6 +144,54 @@ CATENARY_INTERFACE = [
     ("w_1", "output", "continuous", "m", "wire displacement at point 1 from its initial height", 0.0),
     ("w_2", "output", "continuous", "m", "wire displacement at point 2 from its initial height", 0.0),
 ]
+
+
+def _catenary_derivatives():
+    from pantograph_model.stepping import step_derivative_name
+    return [(step_derivative_name(f"z_wire_{i}", f"F_contact_{j}"), i - 1, j - 1) for i in (1, 2) for j in (1, 2)]
+
+
+#: The step derivatives every catenary FMU gives: (output name, point i - 1, force j - 1) for
+#: d z_wire_i / d F_contact_j over the last step (the compliance between the contact points).
+CATENARY_DERIVATIVES = _catenary_derivatives()
+
+
+def step_derivative_rows(entries, unit: str, what) -> list:
+    """Variable-table rows of step-derivative outputs ``entries`` ((name, i, j), ...);
+    ``what(i, j)`` describes one."""
+    return [(name, "output", "continuous", unit, f"{what(i, j)}, over the last step (its end value's "
+             f"effect; the state at its start fixed)", 0.0) for name, i, j in entries]
+
+
+def add_step_derivatives(cls, entries, jacobian) -> None:
+    """Make the outputs ``entries`` ((name, i, j), ...) of FMU class ``cls`` read element
+    (i, j) of ``jacobian(slave)`` (the model's :meth:`step_jacobian`, 0 where it has no such
+    element), computed when read and not part of the saved state (derived from it)."""
+    def prop(i, j):
+        def get(self):
+            J = jacobian(self) if self.model is not None else None
+            return float(J[i][j]) if J is not None and i < len(J) and j < len(J[i]) else 0.0
+        return property(get, lambda self, value: None)
+    for name, i, j in entries:
+        setattr(cls, _attr(name), prop(i, j))
+    cls.STATE_SKIP = tuple(getattr(cls, "STATE_SKIP", ())) + tuple(name for name, _, _ in entries)
+    cls.DEPENDENCIES = {**cls.DEPENDENCIES, **{name: [] for name, _, _ in entries}}
+
+
+def catenary_derivative_rows() -> list:
+    """The rows of :data:`CATENARY_DERIVATIVES` (both catenary FMUs)."""
+    return step_derivative_rows(CATENARY_DERIVATIVES, "m/N", lambda i, j: (
+        f"d z_wire_{i + 1} / d F_contact_{j + 1}: the wire's compliance at contact point {i + 1} to the force "
+        f"at point {j + 1}"))
+
+
+def catenary_jacobian(slave):
+    """The model's step derivatives as the catenary FMUs' outputs index them (points 1, 2;
+    with one pantograph, point 2 repeats point 1 and F_contact_2 acts nowhere)."""
+    J = slave.model.step_jacobian()
+    if J.shape[0] == 1:
+        return [[J[0, 0], 0.0], [J[0, 0], 0.0]]
+    return J
 
 
 def contact_parameters(x_start: float, start_state: str) -> list:
@@ -406,9 +455,6 @@ def _do_step(slave, fn, current_time, step_size):
     if not (math.isfinite(step_size) and step_size > 0.0):
         return _refuse_step(slave, f"the communication step size must be finite and > 0 s (got {step_size!r})")
     h0 = d.get("_fmi_h0")
-    if h0 is not None and getattr(slave, "FIXED_STEP", False) and abs(step_size - h0) > 1e-12 * h0:
-        return _refuse_step(slave, f"this FMU steps with a fixed communication step size, {h0!r} s since its "
-                                   f"first step (got {step_size!r} s)")
     expected = d.get("_fmi_next_t")
     if not math.isfinite(current_time) or (
             expected is not None and abs(current_time - expected) > 1e-9 * max(1.0, abs(expected))):
@@ -569,10 +615,8 @@ class StateAndRealIO:
     a subclass's), Real I/O by value reference, and fmi2Get/SetFMUstate covering the inputs,
     outputs and the model's whole internal state (``self.model``).
 
-    A subclass may set ``FIXED_STEP = True`` (every step as long as the first) and
-    ``INPUT_LIMIT`` (the largest input magnitude a step accepts)."""
+    A subclass may set ``INPUT_LIMIT`` (the largest input magnitude a step accepts)."""
 
-    FIXED_STEP = False
     INPUT_LIMIT = INPUT_LIMIT
 
     def __init_subclass__(cls, **kwargs):
@@ -666,6 +710,14 @@ _guard_entry_points(StateAndRealIO)
 from pythonfmu import Fmi2Slave  # noqa: E402
 
 
+def _pantograph_derivatives():
+    from pantograph_model.stepping import step_derivative_name
+    return [(step_derivative_name(out, "z_wire"), i, 0) for i, out in enumerate(("F_contact", "z_head"))]
+
+
+_PANTOGRAPH_DERIVATIVES = _pantograph_derivatives()
+
+
 class LumpedPantographSlave(StateAndRealIO, Fmi2Slave):
     """Base of the lumped-pantograph FMUs: input ``z_wire``; outputs ``F_contact``, ``z_head``.
 
@@ -704,8 +756,12 @@ class LumpedPantographSlave(StateAndRealIO, Fmi2Slave):
              "0: z_wire is held over a step (FMI default); 1: it is the value at the end of the step "
              "and ramps from the previous one; 2: the parabola through it and the two previous", 0),
         ]
+        rows += step_derivative_rows(_PANTOGRAPH_DERIVATIVES[:1], "N/m",
+                                     lambda i, j: "d F_contact / d z_wire: the contact stiffness")
+        rows += step_derivative_rows(_PANTOGRAPH_DERIVATIVES[1:], "1", lambda i, j: "d z_head / d z_wire")
         cls.TABLE = rows
         cls.N_MASSES = n
+        add_step_derivatives(cls, _PANTOGRAPH_DERIVATIVES, lambda slave: slave.model.step_jacobian())
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -41,14 +41,15 @@ FMU_SPECS = {
     "Pantograph3Mass": FmuSpec("Pantograph3Mass", "pcosim_pantograph3mass.py", ("pantograph_model",)),
     "Pantograph2Mass": FmuSpec("Pantograph2Mass", "pcosim_pantograph2mass.py", ("pantograph_model",)),
     "CatenaryASM2": FmuSpec("CatenaryASM2", "pcosim_catenary_asm2.py",
-                            ("catenary_model", "pantograph_model"), variable_step=False),
+                            ("catenary_model", "pantograph_model")),
     "CatenaryFE": FmuSpec("CatenaryFE", "pcosim_catenary_fe.py",
-                          ("catenary_model", "pantograph_model"), variable_step=False),
+                          ("catenary_model", "pantograph_model")),
 }
 
 # base-unit exponents (kg, m, s) of the units the FMUs use
 _BASE = {"m": (0, 1, 0), "N": (1, 1, -2), "kg": (1, 0, 0), "N.s/m": (1, 0, -1), "N/m": (1, 0, -2),
-         "N/m2": (1, -1, -2), "kg/m": (1, -1, 0), "1/s": (0, 0, -1), "s": (0, 0, 1), "m/s": (0, 1, -1)}
+         "N/m2": (1, -1, -2), "kg/m": (1, -1, 0), "1/s": (0, 0, -1), "s": (0, 0, 1), "m/s": (0, 1, -1),
+         "m/N": (-1, 0, 2), "1": (0, 0, 0)}
 
 
 def default_build_dir() -> Path:

@@ -61,6 +61,8 @@ class _Node:
         else:
             self.get_coupled = self.get_out
         _, self.set_in = inst.real_accessor(self.in_names) if self.in_names else (None, lambda v: None)
+        #: d(value set)/d(value the connection carries) of each input (its unit factor)
+        self.in_factors = [f for f, _ in affine] if affine else [1.0] * len(self.in_names)
         if affine and any(fo != (1.0, 0.0) for fo in affine):  # units converted, transformations
             raw, fs, offs = self.set_in, [f for f, _ in affine], [o for _, o in affine]
             self.set_in = lambda v: raw([f * x + o for x, f, o in zip(v, fs, offs)])
@@ -118,6 +120,7 @@ class Execution:
                        for (tv, _, _, fo), src in zip(targets[n], node.sources)}
         self.tick = 0
         self.step_ticks = to_ticks(scenario.run.step, "[run] step")
+        self.stop_tick = 0  # the end of the run, set by simulate
 
     @property
     def time(self) -> float:
@@ -321,7 +324,8 @@ class Interrupts:
 
 def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Interrupts | None = None,
              watchdog: Watchdog | None = None) -> RunOutcome:
-    """Run ``n_steps`` communication steps, showing the execution to every observer after
+    """Run ``n_steps`` communication steps of the execution's step (an adaptive algorithm
+    takes steps of its own length, up to the same end time: ``exe.stop_tick``), showing the execution to every observer after
     initialisation and after each step; stops cleanly on Ctrl-C (``interrupts``, else its
     own), an FMU failure, a step whose FMU calls exceed the ``watchdog``'s timeout or an
     observer finding the run diverged, keeping what was observed. The observers are closed
@@ -334,14 +338,17 @@ def simulate(exe: Execution, algorithm, observers, n_steps: int, interrupts: Int
     sweeps: dict[int, int] = {}  # a histogram: the memory of a run does not grow with its length
     arm = watchdog.arm if watchdog else (lambda what: None)
     disarm = watchdog.disarm if watchdog else (lambda: None)
+    exe.stop_tick = exe.tick + n_steps * exe.step_ticks
     try:
         for obs in observers:
             obs.observe(exe, 0)
-        for k in range(1, n_steps + 1):
+        k = 0
+        while exe.tick < exe.stop_tick:
+            k += 1
             if interrupts.requested:
                 raise KeyboardInterrupt
             arm(f"in the step from t = {exe.time:.6g} s")
-            it = algorithm.step(exe)
+            it = algorithm.step(exe)  # an adaptive algorithm sets exe.step_ticks to what it advanced
             disarm()
             sweeps[it] = sweeps.get(it, 0) + 1
             exe.tick += exe.step_ticks

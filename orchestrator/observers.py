@@ -44,6 +44,10 @@ class Recorder:
     def observe(self, exe, step_index: int) -> None:
         if step_index % self.every:
             return
+        if self.n == self.t.size:  # an adaptive algorithm took more steps than the run's step makes
+            grow = max(16, self.n)
+            self.t = np.concatenate([self.t, np.full(grow, np.nan)])
+            self.data = np.concatenate([self.data, np.full((grow, self.data.shape[1]), np.nan)])
         self.data[self.n] = [node.out[k] if f is None else f * node.out[k] + o for node, k, f, o in self._refs]
         self.t[self.n] = exe.time
         self.n += 1
@@ -60,22 +64,28 @@ class Recorder:
 
 
 class ProgressBar:
-    """A progress bar of the steps on stderr (tqdm), updated every 256 steps."""
+    """A progress bar of the run on stderr (tqdm), in steps of the run's step (what an
+    adaptive algorithm advanced counts as the steps it spans), updated every 256 of them."""
 
     EVERY = 256
 
-    def __init__(self, n_steps: int):
+    def __init__(self, n_steps: int, step_ticks: int = 0):
         from tqdm import tqdm
         self._bar = tqdm(total=n_steps, unit="step", file=sys.stderr, mininterval=0.5, leave=False)
         self._shown = 0
+        self._ticks = step_ticks
+
+    def _done(self, exe, step_index: int) -> int:
+        return exe.tick // self._ticks if self._ticks else step_index
 
     def observe(self, exe, step_index: int) -> None:
-        if step_index % self.EVERY == 0 and step_index > self._shown:
-            self._bar.update(step_index - self._shown)
-            self._shown = step_index
+        done = self._done(exe, step_index)
+        if done >= self._shown + self.EVERY:
+            self._bar.update(done - self._shown)
+            self._shown = done
 
     def close(self, exe, steps: int) -> None:
-        self._bar.update(steps - self._shown)
+        self._bar.update(self._done(exe, steps) - self._shown)
         self._bar.close()
 
 

@@ -14,8 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .algorithms import Iterative, make_algorithm
-from .build import resolve_fmus
+from pantograph_model.base import InputError
+
+from .accuracy import NOMINAL_ORDER, estimate, force_measures
+from .algorithms import Adaptive, Iterative, make_algorithm
+from .build import resolve_fmus, source_digest
 from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate, to_ticks
 from .fmi import FmuError, model_info, unit_definitions
 from .observers import Bound, Guard, ProgressBar, Recorder
@@ -93,13 +96,74 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
                 run.setup_time = time.perf_counter() - t_setup
                 show = sys.stderr.isatty() if progress is None else progress
                 observers = [rec, Guard(exe, _bounds(sc, paths))]
-                observers += [ProgressBar(n_steps)] if show and n_steps > 2000 else []
+                observers += [ProgressBar(n_steps, step_ticks)] if show and n_steps > 2000 else []
                 outcome = simulate(exe, algo, observers, n_steps, interrupts, watchdog)
         finally:
             exe.close()
+        if outcome.status == "completed" and sc.run.error_estimate and sc.run.algorithm != "adaptive":
+            run.companions = _companions(sc, paths, build_dir, interrupts)
         result = run.finish(outcome, rec, folder)
         result.late_signal = interrupts.signal if interrupts.requested and outcome.status != "interrupted" else None
     return result
+
+
+#: The companion runs of the error estimate, at these multiples of the communication step
+COMPANION_FACTORS = (2, 4)
+
+
+def _companions(sc: Scenario, paths: dict, build_dir, interrupts: Interrupts) -> dict:
+    """The companion runs of :mod:`.accuracy` (factor -> its record, or the reason there is
+    none; none after the first that cannot be made): in this process, one after the other,
+    when every FMU (``paths``) is one pcosim built; otherwise each in a fresh Python process
+    of its own, side by side, as an FMU made elsewhere may not survive a second
+    instantiation in one process (plain pythonfmu FMUs do not). Ctrl-C during them stops
+    them and is passed on to the main run's ``interrupts``."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+    step_ticks, stop_ticks = to_ticks(sc.run.step, "[run] step"), to_ticks(sc.run.stop_time, "[run] stop_time")
+    factors = []
+    for k in COMPANION_FACTORS:
+        if stop_ticks % (k * step_ticks):
+            break
+        factors.append(k)
+    out = {}
+    scs = {k: sc.with_run(step=k * sc.run.step, error_estimate=False) for k in factors}
+    bd = str(build_dir) if build_dir else None
+    if factors and all(source_digest(p) is not None for p in paths.values()):  # pcosim's own: here
+        done = {k: _companion(scs[k], bd) for k in factors}
+    elif factors:
+        try:
+            with ProcessPoolExecutor(max_workers=len(factors), mp_context=get_context("spawn")) as pool:
+                jobs = {k: pool.submit(_companion, scs[k], bd) for k in factors}
+                done = {k: f.result() for k, f in jobs.items()}
+        except Exception as exc:  # e.g. in a daemonic worker process, which may not start processes
+            k = factors[0]
+            return {k: f"the run at {k * sc.run.step:g} s could not be made in a process of its own: {exc}"}
+    for k in factors:
+        status, message, sig, record = done[k]
+        if status != "completed":
+            out[k] = f"the run at {k * sc.run.step:g} s {status}: {message}"
+            if status == "interrupted":
+                interrupts.requested, interrupts.signal = True, sig
+            break
+        out[k] = record
+    if len(out) < len(COMPANION_FACTORS) and not any(isinstance(v, str) for v in out.values()):
+        k = COMPANION_FACTORS[len(out)]
+        out[k] = f"stop_time is not a whole number of steps of {k * sc.run.step:g} s"
+    return out
+
+
+def _companion(sc: Scenario, build_dir: str | None):
+    """One companion run (in its own process): (status, message, signal, the record of the
+    pantographs' forces and positions as an object with ``time`` and ``data``)."""
+    from types import SimpleNamespace
+    try:
+        res = run_scenario(sc, build_dir=build_dir, progress=False, write_plots=False)
+    except InputError as exc:
+        return "could not be made", str(exc), None, None
+    refs = [r for role in sc.pantographs for r in (role.force, role.position) if r]
+    record = SimpleNamespace(time=res.time, data={r: res.data[r] for r in refs if r in res.data})
+    return res.outcome.status, res.outcome.message, res.outcome.signal, record
 
 
 def _stuck(message: str, exe: Execution) -> RunOutcome:
@@ -145,6 +209,7 @@ class _Run:
     t_setup: float
     write_plots: bool
     setup_time: float = 0.0
+    companions: dict | None = None  # the error estimate's companion runs (_companions)
 
     def finish(self, outcome: RunOutcome, rec: Recorder | None, folder: OutputFolder | None) -> RunResult:
         """The statistics and the summary; the files written when there is a ``folder``."""
@@ -160,10 +225,44 @@ class _Run:
                 stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
                                                                       ev.start, ev.end, ev.span_length,
                                                                       ev.lowpass_hz)
+        estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
         summary = self._summary(outcome, t, stats)
+        if estimate is not None:
+            summary["error_estimate"] = estimate
         if folder is not None:
             _write(folder, summary, sc, t, data, self.write_plots)
         return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
+
+    def _error_estimate(self, t, data: dict, stats: dict) -> dict:
+        """Each pantograph's estimated errors (into ``stats``) from the companion runs, and
+        how they were made."""
+        sc, ev = self.sc, self.sc.evaluation
+        made = {k: r for k, r in self.companions.items() if not isinstance(r, str)}
+        why = next((r for r in self.companions.values() if isinstance(r, str)), "")
+        info = {"method": "Richardson extrapolation from companion runs at 2 and 4 times the step",
+                "steps_s": [sc.run.step] + [k * sc.run.step for k in made], "missing": why or None}
+        if COMPANION_FACTORS[0] not in made:
+            info["method"] = "none: " + why
+            return info
+
+        every = max(made) * sc.run.record_every  # the samples all three runs share: the coarsest's
+
+        def measures(tt, dd, role, k):
+            s = slice(None, None, every // (k * sc.run.record_every))
+            x = dd[role.position][s] if role.position else None
+            return force_measures(tt[s], dd[role.force][s], x, ev.start, ev.end, ev.lowpass_hz, ev.span_length)
+
+        nominal = NOMINAL_ORDER.get(self.algo.name, 1.0)
+        for role in sc.pantographs:
+            main = measures(t, data, role, 1)
+            k2, k4 = COMPANION_FACTORS
+            coarse = measures(made[k2].time, made[k2].data, role, k2)
+            coarser = measures(made[k4].time, made[k4].data, role, k4) if k4 in made else None
+            if main is None or coarse is None:
+                info["missing"] = "the evaluation window holds too few samples of the companion runs"
+                continue
+            stats[role.name]["error_estimate"] = estimate(main, coarse, coarser, nominal)
+        return info
 
     def _summary(self, outcome: RunOutcome, t: np.ndarray, stats: dict) -> dict:
         sc, algo, ev = self.sc, self.algo, self.sc.evaluation
@@ -179,6 +278,7 @@ class _Run:
                          "tolerance": sc.run.tolerance if iterative else None,
                          "max_iterations": sc.run.max_iterations if iterative else None,
                          "relaxation": sc.run.relaxation if iterative else None,
+                         "acceleration": algo._mode if iterative else None,
                          "evaluation_window_s": [ev.start, ev.end if ev.end is not None else sc.run.stop_time],
                          "lowpass_hz": ev.lowpass_hz,
                          "limits": {"force_N": sc.run.force_limit, "height_m": sc.run.height_limit,
@@ -193,6 +293,11 @@ class _Run:
             "pantographs": stats,
             "steps": outcome.steps,
             "simulated_time_s": float(t[-1]) if t.size else 0.0,
+            "adaptive": ({"accepted_steps": algo.accepted, "rejected_steps": algo.rejected,
+                          "fmu_steps": algo.accepted + algo.rejected, "smallest_step_s": algo.smallest,
+                          "largest_step_s": algo.largest, "largest_defect": algo.largest_error,
+                          "error_tolerance": sc.run.error_tolerance}
+                         if isinstance(algo, Adaptive) else None),
             "iterations_per_step": {"mean": (sum(k * n for k, n in outcome.sweeps.items()) / n_done) if n_done else 0.0,
                                     "max": max(outcome.sweeps, default=0),
                                     "unconverged_steps": getattr(algo, "unconverged_steps", 0)},

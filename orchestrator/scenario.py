@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pantograph_model.base import InputError, read_toml
 
-from .algorithms import ALGORITHMS
+from .algorithms import ACCELERATIONS, ALGORITHMS
 from .fmi import model_info, unit_definitions
 
 __all__ = ["ScenarioError", "Instance", "Connection", "Coupling", "unit_conversion", "PantographRole",
@@ -102,6 +102,10 @@ class RunSettings:
     tolerance: float = 1e-9  # iterative: max relative change of any coupled input
     max_iterations: int = 20
     relaxation: float = 1.0
+    acceleration: str = "auto"  # iterative: how the torn inputs are updated (algorithms.ACCELERATIONS)
+    error_estimate: bool = True  # the summary's error estimate (companion runs at 2 and 4 steps)
+    error_tolerance: float = 1e-4  # adaptive: local error of the coupled outputs, relative to their range
+    max_step: float | None = None  # adaptive: the longest step [s] (default 16 x step)
     record_every: int = 1
     force_limit: float = 1e5  # [N]: a contact force beyond this ends the run as diverged
     height_limit: float = 100.0  # [m]: a contact-wire height (or uplift) beyond this likewise
@@ -303,6 +307,14 @@ def _check_run(r: RunSettings) -> RunSettings:
         bad("max_iterations", r.max_iterations, "an integer >= 1")
     if not (_number(r.relaxation) and 0 < r.relaxation <= 1.5):
         bad("relaxation", r.relaxation, "in (0, 1.5]")
+    if not (_number(r.error_tolerance) and 0 < r.error_tolerance < 1):
+        bad("error_tolerance", r.error_tolerance, "in (0, 1)")
+    if r.max_step is not None and not (_number(r.max_step) and r.step <= r.max_step <= r.stop_time):
+        bad("max_step", r.max_step, "in [step, stop_time] s")
+    if not isinstance(r.error_estimate, bool):
+        bad("error_estimate", r.error_estimate, "true or false")
+    if r.acceleration not in ACCELERATIONS:
+        bad("acceleration", r.acceleration, f"one of {list(ACCELERATIONS)}")
     if not (isinstance(r.record_every, int) and not isinstance(r.record_every, bool) and r.record_every >= 1):
         bad("record_every", r.record_every, "an integer >= 1")
     for key, unit in (("force_limit", "N"), ("height_limit", "m")):

@@ -3,7 +3,22 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["lowpass", "en50317_statistics", "window_max", "window_sensitivity", "harmonics_of_record"]
+__all__ = ["lowpass", "en50317_statistics", "window_max", "window_sensitivity", "harmonics_of_record", "uniform"]
+
+
+def uniform(t, *ys):
+    """(t, *ys) on a uniform grid: as they are if uniformly sampled already, else resampled
+    at their shortest spacing (at most a million samples) by cubic splines (a record of an adaptive step; the splines'
+    error at 20 Hz and 4 ms is 2e-4 of the amplitude, (omega dt)^4 / 384)."""
+    t = np.asarray(t, dtype=float)
+    d = np.diff(t)
+    if t.size < 4 or d.max() - d.min() <= 1e-9 * d.max():
+        return (t, *ys)
+    from scipy.interpolate import CubicSpline
+    dt = max(float(d.min()), (t[-1] - t[0]) / 1e6)  # at most a million samples
+    n = int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1
+    tu = t[0] + dt * np.arange(n)
+    return (tu, *(CubicSpline(t, np.asarray(y, dtype=float))(tu) for y in ys))
 
 
 def lowpass(t: np.ndarray, F: np.ndarray, cutoff_hz: float = 20.0) -> np.ndarray:
@@ -25,7 +40,7 @@ def en50317_statistics(t, F, start: float = 0.0, end: float | None = None,
     t = np.asarray(t, dtype=float)
     F = np.asarray(F, dtype=float)
     ok = np.isfinite(t) & np.isfinite(F)
-    t, F = t[ok], F[ok]
+    t, F = uniform(t[ok], F[ok])
     if t.size < 8:
         return {"samples": int(t.size), "note": "too few samples for statistics"}
     Ff = lowpass(t, F, cutoff_hz)

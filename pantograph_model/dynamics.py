@@ -35,7 +35,7 @@ class PantographDynamics(TimeStepper):
 
     input_names = ("z_wire",)
     output_names = ("F_contact", "z_head")
-    _state_attrs = ("_X", "_contact")
+    _state_attrs = ("_X", "_contact", "_ratio")
     _mutable_state = ("_X",)
 
     def __init__(self, params: PantographParameters, z_wire0: float = 0.0, hold: str = "zoh") -> None:
@@ -69,6 +69,7 @@ class PantographDynamics(TimeStepper):
         self._X = np.zeros(2 * n + 4)
         self._X[-1] = 1.0
         self._contact = params.F_static > 0
+        self._ratio = 1.0  # the step before the last over the last (the quadratic hold's spacing)
         self._inputs = np.array([self.z_wire0])
         self._prev_inputs = self._inputs.copy()
         self._prev2_inputs = self._inputs.copy()
@@ -99,9 +100,11 @@ class PantographDynamics(TimeStepper):
                 self._cache[key] = hit
         return hit
 
-    def _full(self, contact: bool, h: float):
-        """[Phi, W_(n-1), W_n, W_(n+1), Gc] for a whole step with this stepper's input hold."""
-        hit = self._step_cache.get((contact, h))
+    def _full(self, contact: bool, h: float, rho: float = 1.0):
+        """[Phi, W_(n-1), W_n, W_(n+1), Gc] for a whole step with this stepper's input hold
+        (quadratic: the sample before the step's start at tau = -rho)."""
+        key = (contact, h, rho if self.hold == "quadratic" else 1.0)
+        hit = self._step_cache.get(key)
         if hit is None:
             Phi, R0, R1, R2, Gc = self._expm_blocks(contact, h)
             zero = np.zeros_like(R0)
@@ -109,11 +112,12 @@ class PantographDynamics(TimeStepper):
                 w = (zero, zero, R0)
             elif self.hold == "foh":  # u_n + (u_(n+1) - u_n) tau
                 w = (zero, R0 - R1, R1)
-            else:  # the parabola through tau = -1, 0, 1
-                w = (0.5 * (R2 - R1), R0 - R2, 0.5 * (R1 + R2))
+            else:  # the parabola through tau = -rho, 0, 1
+                w = ((R2 - R1) / (rho * (1.0 + rho)), R0 + (1.0 / rho - 1.0) * R1 - R2 / rho,
+                     (rho * R1 + R2) / (1.0 + rho))
             hit = np.column_stack([Phi, *w, Gc])
             if len(self._step_cache) < 64:
-                self._step_cache[(contact, h)] = hit
+                self._step_cache[key] = hit
         return hit
 
     @property
@@ -127,17 +131,20 @@ class PantographDynamics(TimeStepper):
     def _gap(self, x, dz) -> float:
         return self.params.F_static + self.params.k_h * (x[0] - dz)
 
-    def _input_curve(self, dzm, dz0, dz1):
-        """The wire-height input over the step as a function of tau in [0, 1]."""
+    def _input_curve(self, dzm, dz0, dz1, rho: float = 1.0):
+        """The wire-height input over the step as a function of tau in [0, 1] (quadratic:
+        the parabola through dzm at tau = -rho, dz0 at 0 and dz1 at 1)."""
         if self.hold == "zoh":
             return lambda tau: dz1
         if self.hold == "foh":
             return lambda tau: dz0 + (dz1 - dz0) * tau
-        c1, c2 = 0.5 * (dz1 - dzm), 0.5 * (dz1 - 2.0 * dz0 + dzm)
+        c2 = (dzm - dz0 + rho * (dz1 - dz0)) / (rho * (1.0 + rho))
+        c1 = dz1 - dz0 - c2
         return lambda tau: dz0 + (c1 + c2 * tau) * tau
 
     # -- the contract ---------------------------------------------------------------------------
     def _step_impl(self, h: float) -> None:
+        rho = self._ratio = self.step_ratio(h)
         w0 = self.z_wire0
         dz1 = float(self._inputs[0]) - w0
         dz0 = float(self._prev_inputs[0]) - w0
@@ -146,12 +153,12 @@ class PantographDynamics(TimeStepper):
         contact = self._gap(X, dz1 if self.hold == "zoh" else dz0) > 0.0
         # fast path: no contact switch within the step (the usual case)
         X[-4], X[-3], X[-2] = dzm, dz0, dz1
-        xe = self._full(contact, h) @ X
+        xe = self._full(contact, h, rho) @ X
         if (self._gap(xe, dz1) > 0.0) == contact:
             X[:-4] = xe
             self._contact = contact
             return
-        u = self._input_curve(dzm, dz0, dz1)
+        u = self._input_curve(dzm, dz0, dz1, rho)
         # a switch inside the step: exact pieces for a ramp between points of the input curve
         x, t_done = X[:-4].copy(), 0.0
         for _ in range(8):  # at most a few switches per step
@@ -180,6 +187,17 @@ class PantographDynamics(TimeStepper):
             raise StepError(f"contact chatters: more than 8 switches in one step at t = {self.time:.6g} s")
         X[:-4] = x
         self._contact = self._gap(x, dz1) > 0.0
+
+    def step_jacobian(self) -> np.ndarray:
+        """d(F_contact, z_head)/d z_wire at the end of the last step, (2, 1): the head's
+        response to the wire's end sample through the step's discretisation of the regime
+        it ended in, and the penalty spring's direct -k_h; no force out of contact."""
+        h = self.last_step
+        if h is None:
+            return np.zeros((2, 1))
+        dy = float(self._full(self._contact, h, self._ratio)[0, -2])  # the column of the newest input sample
+        dF = self.params.k_h * (dy - 1.0) if self.outputs()[0] > 0.0 else 0.0
+        return np.array([[dF], [dy]])
 
     def outputs(self) -> np.ndarray:
         """(F_contact, z_head) for the current state and the current wire-height input."""

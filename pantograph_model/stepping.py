@@ -15,14 +15,21 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-__all__ = ["TimeStepper", "StepError", "HOLD_MODES"]
+__all__ = ["TimeStepper", "StepError", "HOLD_MODES", "step_derivative_name"]
 
 #: How an input sample is held over a step: ``"zoh"`` the value set at the start of the step
 #: is held (FMI's default semantics); ``"foh"`` the value is the one at the end of the step
 #: and the input ramps linearly from the previous one; ``"quadratic"`` the value is the one at
 #: the end of the step and the input follows the parabola through it and the two previous
-#: samples (third-order accurate; for iterative coupling).
+#: samples (third-order accurate; for iterative coupling), wherever the samples sit in time
+#: (the steps may change: see :meth:`TimeStepper.step_ratio`).
 HOLD_MODES = ("zoh", "foh", "quadratic")
+
+
+def step_derivative_name(output: str, input: str) -> str:
+    """The name of the FMU output that carries d(output)/d(input) over the last step (see
+    :meth:`TimeStepper.step_jacobian`): ``d<output>_d<input>``, e.g. ``dz_wire_1_dF_contact_1``."""
+    return f"d{output}_d{input}"
 
 
 class StepError(RuntimeError):
@@ -50,6 +57,7 @@ class TimeStepper(ABC):
         self.hold = hold
         self.time = 0.0
         self.n_steps = 0
+        self.last_step = None  # the size of the last step taken [s]; in _step_impl, the one before
         self._inputs = np.zeros(len(self.input_names))
         self._prev_inputs = self._inputs.copy()
         self._prev2_inputs = self._inputs.copy()
@@ -85,6 +93,7 @@ class TimeStepper(ABC):
         if not (math.isfinite(h) and h > 0.0):
             raise StepError(f"step size must be > 0 s (got {h:g})")
         self._step_impl(h)
+        self.last_step = h
         self._prev2_inputs = self._prev_inputs
         self._prev_inputs = self._inputs
         self.n_steps += 1
@@ -94,13 +103,27 @@ class TimeStepper(ABC):
             raise StepError(f"non-finite output at t = {self.time:.6g} s: the model diverged")
         return out
 
+    def step_jacobian(self) -> np.ndarray:
+        """d outputs(t_n+1) / d inputs(t_n+1) of the last step: how the outputs at its end
+        would change with the input sample it was given (the end value with "foh" and
+        "quadratic", the held value with "zoh"), the state at its start and the earlier
+        samples fixed; shape (outputs, inputs). Where the model is piecewise linear (a
+        contact lost, a dropper slack) it is the derivative of the piece the step ended on.
+        A co-simulation master uses it for a Newton update of the coupling."""
+        raise NotImplementedError(f"{type(self).__name__} does not give its step's derivatives")
+
     @abstractmethod
     def _step_impl(self, h: float) -> None:
         """Advance the internal state by h; inputs ``self._inputs`` (newest), ``self._prev_inputs``
         and ``self._prev2_inputs`` (the two before)."""
 
     # -- state -----------------------------------------------------------------------------
-    _BASE_STATE = ("time", "n_steps", "_inputs", "_prev_inputs", "_prev2_inputs")
+    _BASE_STATE = ("time", "n_steps", "last_step", "_inputs", "_prev_inputs", "_prev2_inputs")
+
+    def step_ratio(self, h: float) -> float:
+        """The last step's size over ``h``: where the samples of a quadratic input hold sit
+        (at -ratio, 0 and 1 steps of h); 1 before the first step."""
+        return 1.0 if self.last_step is None else self.last_step / h
 
     def get_state(self) -> dict:
         """The whole internal state (what is changed in place is copied)."""

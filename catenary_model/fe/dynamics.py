@@ -80,7 +80,8 @@ class FEDynamics(TimeStepper):
     ----------
     model : FEModel
     h : float
-        Time step [s] (fixed: K_eff is factorised for it).
+        Time step [s]: K_eff is factorised for it; a step of another size factorises it for
+        that size (once per size) and re-expresses the predictors, the motion kept.
     v : float
         Speed [m/s].
     x0 : float
@@ -94,7 +95,7 @@ class FEDynamics(TimeStepper):
         step (with ``hold="foh"``), and they become the inputs (:attr:`contact_forces`).
     """
 
-    _state_attrs = ("u", "_pred", "slack")
+    _state_attrs = ("u", "_pred", "slack", "_step_units", "h")
     _mutable_state = ()
 
     def __init__(self, model: FEModel, h: float = 1e-3, v: float = 0.0, x0: float = 0.0,
@@ -120,30 +121,15 @@ class FEDynamics(TimeStepper):
         self.max_slack_iterations = max_slack_iterations
         d = model.design.damping
         self.aR, self.bR = d.alpha, d.beta
-        M, K = model.M, model.K
-        scheme = (self.h, self.a_hht, self.b_hht, self.g_hht, self.aR, self.bR)
-        self.c_m, self.c_k = effective_weights(*scheme)
-        self._lu = BandedCholesky(self.c_m * M + self.c_k * K)
-        self._M = M.tocsr()
-        self._C = predictor_matrix(*scheme)
-        self.window = self._probe_window()
+        self._M = model.M.tocsr()
         # droppers: b_j = e_contact - e_carrier; K holds k_j b_j b_j^T; slack removes it.
-        # Their K_eff^-1 b_j are local like every K_eff^-1 column: kept as dense windows.
-        dd = model.dropper_dofs
         self._dk = model.dropper_k
         self._T0 = model.config.dropper_tension
-        self._dd = dd
-        self._Zloc = []
-        for ci, ti in dd:
-            d = np.array([v for v in (ci, ti) if v >= 0])
-            i0, i1 = self._window_range(model.dof_x[d].min(), model.dof_x[d].max())
-            col = np.zeros(i1 - i0)
-            if ci >= 0:
-                col[ci - i0] += 1.0
-            if ti >= 0:
-                col[ti - i0] -= 1.0
-            self._Zloc.append((i0, i1, self._lu.local_solve(col, i0, i1, j0=int(d.min()))))
+        self._dd = model.dropper_dofs
+        self._schemes: dict = {}
+        self._use_scheme(self.h)
         self._base_cache = None
+        self._step_units = None  # the last step's responses to unit contact forces
         # state: static equilibrium under the initial forces at the start positions
         F0 = np.zeros(n) if initial_forces is None else np.asarray(initial_forces, dtype=float)[:n]
         for F in F0:  # the pantographs' mean forces: the pantographs' own range
@@ -152,11 +138,54 @@ class FEDynamics(TimeStepper):
         self._prev_inputs = F0.copy()
         self._prev2_inputs = F0.copy()
         f = self._load(0.0, F0)
-        self.u = spla.spsolve(K.tocsc(), f)
+        self.u = spla.spsolve(model.K.tocsc(), f)
         self._pred = self._predictors_at_rest(self.u)
-        self.slack = np.zeros(dd.shape[0], dtype=bool)
+        self.slack = np.zeros(self._dd.shape[0], dtype=bool)
         if np.any(self.dropper_tension() < 0):
             raise StepError("the initial forces put droppers in compression: start from a smaller force")
+
+    # -- the scheme of a step size ----------------------------------------------------------------
+    def _use_scheme(self, h: float) -> None:
+        """Make the HHT scheme of steps of ``h`` the current one: K_eff's weights, its banded
+        factor, the predictor matrix, the decay window of K_eff^-1 and the droppers'
+        K_eff^-1 b_j (local like every column of it: kept as dense windows); made once per
+        step size. The state's predictors are not touched (see :meth:`_change_step`)."""
+        hit = self._schemes.get(h)
+        if hit is None:
+            m = self.model
+            scheme = (h, self.a_hht, self.b_hht, self.g_hht, self.aR, self.bR)
+            c_m, c_k = effective_weights(*scheme)
+            self.h, self.c_m, self.c_k = h, c_m, c_k
+            self._lu = BandedCholesky(c_m * m.M + c_k * m.K)
+            self._C = predictor_matrix(*scheme)
+            self.window = self._probe_window()
+            Zloc = []
+            for ci, ti in self._dd:
+                d = np.array([v for v in (ci, ti) if v >= 0])
+                i0, i1 = self._window_range(m.dof_x[d].min(), m.dof_x[d].max())
+                col = np.zeros(i1 - i0)
+                if ci >= 0:
+                    col[ci - i0] += 1.0
+                if ti >= 0:
+                    col[ti - i0] -= 1.0
+                Zloc.append((i0, i1, self._lu.local_solve(col, i0, i1, j0=int(d.min()))))
+            hit = self._schemes[h] = (c_m, c_k, self._lu, self._C, self.window, Zloc)
+        self.h = h
+        self.c_m, self.c_k, self._lu, self._C, self.window, self._Zloc = hit
+
+    def _change_step(self, h: float) -> None:
+        """Go on with steps of ``h``: the state's velocities and accelerations kept, its
+        Newmark predictors re-expressed for the new step (they depend on it)."""
+        if h == self.h:
+            return
+        v, a = self.vel, self.acc
+        self._use_scheme(h)
+        self._pred = np.vstack([self.u / (self.b_hht * h**2) - a, self.g_hht / (self.b_hht * h) * self.u - v])
+
+    def set_state(self, state: dict) -> None:
+        super().set_state(state)
+        if self._schemes.get(self.h, (None, None, None))[2] is not self._lu:
+            self._use_scheme(self.h)
 
     # -- geometry of the moving loads -------------------------------------------------------------
     def positions(self, t: float) -> np.ndarray:
@@ -182,6 +211,16 @@ class FEDynamics(TimeStepper):
         self._elem_cache[x] = (dofs, N)
         return dofs, N
 
+    def _load_terms(self, t: float, F) -> tuple[np.ndarray, np.ndarray]:
+        """(dofs, values) of the nodal loads of contact forces F at time t (a few per force)."""
+        dofs, vals = [], []
+        for x, Fi in zip(self.positions(t), F):
+            d, N = self._element(x)
+            ok = d >= 0
+            dofs.append(d[ok])
+            vals.append(Fi * N[ok])
+        return np.concatenate(dofs), np.concatenate(vals)
+
     def _load(self, t: float, F) -> np.ndarray:
         f = np.zeros(self.model.n_dof)
         for x, Fi in zip(self.positions(t), F):
@@ -206,6 +245,9 @@ class FEDynamics(TimeStepper):
         k times its shortening, less its share of the stiffness-proportional damping
         (beta_R k times the shortening rate): what a rope cannot turn into a push."""
         if u is None and v is None:  # the state: v = c_v u - vhat, by index
+            hit = self.__dict__.get("_T_of")
+            if hit is not None and hit[0] is self.u:  # found by the step's fast path
+                return np.where(self.slack if slack is None else slack, 0.0, hit[1])
             e = self._bt_all(self.u)
             e_v = self.g_hht / (self.b_hht * self.h) * e - self._bt_all(self._pred[1])
         else:
@@ -222,6 +264,7 @@ class FEDynamics(TimeStepper):
             self._step_with_law()
             return
         u_base, units, force_of = self._base()
+        self._step_units = units
         F = self._inputs
         if not self.slack.any() and self._T0.size:
             # the droppers' forces are linear in the contact forces: if none turns into a push,
@@ -229,6 +272,7 @@ class FEDynamics(TimeStepper):
             T = force_of[0] + force_of[1] @ F
             if not np.any(T < -1e-9 * self._T0):
                 self._commit(self._add_units(u_base, units, F), self.slack)
+                self._T_of = (self.u, T)  # the droppers' forces of the new state
                 return
         u0 = self._add_units(u_base, units, F)
         u_new, slack = self._settle_slack(lambda s: self._with_slack(u0, s))
@@ -240,11 +284,12 @@ class FEDynamics(TimeStepper):
         law's forces, with the slack droppers iterated to consistency around all three."""
         a = self.a_hht
         t0, t1 = self.time, self.time + self.h
-        u_a0 = self._base_solve(-a * self._load(t0, self._prev_inputs))
+        u_a0 = self._base_solve(self._load_terms(t0, -a * self._prev_inputs))
         units = [self.unit_response(x1, x0, 1 + a, 0.0)  # K_eff^-1 of (1 + alpha) N_i: local windows
                  for x0, x1 in zip(self.positions(t0), self.positions(t1))]
         elems = [self._element(x) for x in self.positions(t1)]
         n = self.model.n_dof
+        self._step_units = units
 
         def at_contacts(vec, i0=0):  # N_i^T vec for every contact point (vec from dof i0 on)
             out = np.zeros(len(elems))
@@ -278,6 +323,33 @@ class FEDynamics(TimeStepper):
         self._commit(u_new, slack)
         self._inputs = np.asarray(found["F"], dtype=float)
 
+    def step_jacobian(self) -> np.ndarray:
+        """d w_i(t_n+1) / d F_j of the last step, (n, n) [m/N]: the compliance at the contact
+        points over the step, N_i^T of the step's response to a unit force at point j,
+        through the slack droppers' Woodbury correction if any are slack at its end."""
+        n = len(self.offsets)
+        units = self._step_units
+        if units is None:
+            return np.zeros((n, n))
+        hit = self.__dict__.get("_jac")
+        if hit is not None and hit[0] is self.u:
+            return hit[1]
+        if self.slack.any():
+            full = []
+            for i0, i1, z in units:
+                v = np.zeros(self.model.n_dof)
+                v[i0:i1] = z
+                full.append((0, v.size, self._woodbury(v, self.slack)))
+            units = full
+        C = np.empty((n, n))
+        for i, x in enumerate(self.positions(self.time)):
+            dofs, N = self._element(x)
+            for j, (i0, i1, z) in enumerate(units):
+                ok = (dofs >= i0) & (dofs < i1)
+                C[i, j] = N[ok] @ z[dofs[ok] - i0]
+        self._jac = (self.u, C)  # the state's displacements are replaced, never changed in place
+        return C
+
     @property
     def contact_forces(self) -> np.ndarray:
         """The contact forces of the last step [N] (the inputs, or the contact law's)."""
@@ -308,10 +380,10 @@ class FEDynamics(TimeStepper):
         a = self.a_hht
         t0, t1 = self.time, self.time + self.h
         if self.hold == "zoh":  # F held over the step: it weighs both ends
-            f = np.zeros(self.model.n_dof)
+            f = None
             old_w = -a
         else:  # ramped: the old end is the previous input
-            f = -a * self._load(t0, self._prev_inputs)
+            f = self._load_terms(t0, -a * self._prev_inputs)
             old_w = 0.0
         u_base = self._base_solve(f)
         units = [self.unit_response(x1, x0, 1 + a, old_w) for x0, x1 in zip(self.positions(t0), self.positions(t1))]
@@ -374,8 +446,10 @@ class FEDynamics(TimeStepper):
         return float(far + 2 * np.diff(xc).max())
 
     def _check_step(self, h: float) -> None:
+        """A step of another size than the last changes the scheme (a new one is factorised
+        the first time); one that differs from it by rounding only is the same."""
         if abs(h - self.h) > 1e-12 * self.h:
-            raise ParameterError(f"the FE catenary was factorised for steps of {self.h:g} s (got {h:g} s)")
+            self._change_step(h)
 
     def _predictors_at_rest(self, u: np.ndarray) -> np.ndarray:
         """(ahat, vhat) for which v = a = 0 at displacement u."""
@@ -389,9 +463,10 @@ class FEDynamics(TimeStepper):
     def acc(self) -> np.ndarray:
         return self.u / (self.b_hht * self.h**2) - self._pred[0]
 
-    def _base_solve(self, f: np.ndarray) -> np.ndarray:
+    def _base_solve(self, f) -> np.ndarray:
         """u_n+1 of the HHT step K_eff u_n+1 = f + M p + K q (+ the slack droppers' terms) for
-        the load term ``f`` (the (1 + alpha) f_n+1 - alpha f_n of the external forces), with
+        the load term ``f`` (the (1 + alpha) f_n+1 - alpha f_n of the external forces, as
+        (dofs, values) of its few nonzero entries, or None), with
         the droppers of the last step's slack set taken out of the t_n terms only; keeps the
         Newmark predictors."""
         n = self.model.n_dof
@@ -399,7 +474,9 @@ class FEDynamics(TimeStepper):
         X[0] = self.u
         X[1:] = self._pred
         P = self._C @ X  # ahat', vhat', p - c_m/c_k q, q / c_k
-        rhs = f + self._M @ P[2]
+        rhs = self._M @ P[2]
+        if f is not None:
+            np.add.at(rhs, f[0], f[1])
         # droppers slack at t_n: no stiffness and no static tension in the t_n terms
         Sn = np.flatnonzero(self.slack)
         if Sn.size:

@@ -122,7 +122,7 @@ class ASM2Realization(TimeStepper):
         Target relative error of the fitted receptances over 0.5-20 Hz.
     """
 
-    _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h")
+    _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h", "_last_ratio")
     _mutable_state = ("_buf",)
 
     def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
@@ -166,6 +166,8 @@ class ASM2Realization(TimeStepper):
         # steady state under constant inputs: x = -u / a, the whole history equal to u
         self.x = -Fm[self._inp] / self._a
         self.h = None
+        self._jac_for = None  # the (step, ratio) self._jac (step_jacobian) is for
+        self._last_ratio = 1.0  # the last step's step_ratio
         self._buf = np.zeros(0)
         self._xu = self._xd = np.zeros(0, dtype=complex)
         self._pos = 0
@@ -176,7 +178,8 @@ class ASM2Realization(TimeStepper):
             self._set_step(h)
 
     def _set_step(self, h: float) -> None:
-        self.h = float(h)
+        self.h = self._h0 = float(h)
+        self._var_cache = {}
         steps = self._tau / self.h
         m = np.floor(steps + 1e-12).astype(int)
         theta = np.clip(steps - m, 0.0, 1.0)
@@ -216,6 +219,52 @@ class ASM2Realization(TimeStepper):
         self._cu, self._cd = self._c[und], self._c[~und]
         self._xu, self._xd = self.x[und].copy(), self.x[~und].copy()
 
+    def step_jacobian(self) -> np.ndarray:
+        """d w(t_n+1) / d F(t_n+1) of the last step, (n, n) [m/N]: the weight of the newest
+        input sample in the states it drives at once, and in the delayed ones whose delay is
+        under a step; the same for every step of one size (the discretisation is exact and
+        time-invariant)."""
+        n = self.n
+        if self.h is None:
+            return np.zeros((n, n))
+        rho = self._last_ratio
+        if self._jac_for == (self.h, rho):
+            return self._jac
+        Au = self._undelayed(self.h, rho)[1]
+        D = self._Wu @ (self._cu[:, None] * Au[:, :n]).real
+        if self._dl.size:
+            newest = np.flatnonzero(self._lags == 0)
+            Dd = self._Wd @ (self._cd[:, None] * self._Ad[:, newest]).real
+            for col, k in zip(Dd.T, newest):
+                D[:, self._bases[k] // self._nbuf] += col
+        self._jac, self._jac_for = D, (self.h, rho)
+        return D
+
+    def _undelayed(self, h: float, rho: float):
+        """(E, A) of the states driven without delay for a step of ``h`` whose previous one
+        was ``rho`` times as long (where the quadratic hold's oldest sample sits); those of
+        the set-up step unless the step changed."""
+        if h == self._h0 and (rho == 1.0 or self.hold != "quadratic"):
+            return self._Eu, self._Au
+        key = (h, rho if self.hold == "quadratic" else 1.0)
+        hit = self._var_cache.get(key)
+        if hit is None:
+            a = self._a[self._und]
+            if self.hold == "zoh":
+                G = [_piece(a, h, 0.0, h, 1.0), 0.0 * a, 0.0 * a]
+            elif self.hold == "foh":
+                G = _lagrange_piece(a, h, 0.0, h, [h, 0.0]) + [0.0 * a]
+            else:
+                G = _lagrange_piece(a, h, 0.0, h, [h, 0.0, -rho * h])
+            n_ch, iu = self.n, self._und
+            A = np.zeros((iu.size, 3 * n_ch), dtype=complex)
+            for j in range(3):
+                A[np.arange(iu.size), j * n_ch + self._inp[iu]] = G[j]
+            hit = (np.exp(a * h), A)
+            if len(self._var_cache) < 64:
+                self._var_cache[key] = hit
+        return hit
+
     @property
     def n_states(self) -> int:
         return self._a.size
@@ -226,11 +275,17 @@ class ASM2Realization(TimeStepper):
                 raise ParameterError("the step size must be fixed before stepping on")
             self._set_step(h)
         if abs(h - self.h) > 1e-9 * self.h:
-            raise ParameterError(f"the ASM2 realisation was set up for steps of {self.h:g} s "
-                                 f"(got {h:g} s); it does not handle variable steps")
+            if self._dl.size:
+                raise ParameterError(
+                    f"the ASM2 realisation with delayed responses (two pantographs) was set up for steps of "
+                    f"{self.h:g} s (got {h:g} s): its delay lines hold the inputs of equal steps, so the step "
+                    f"cannot change")
+            self.h = h
         u_new = self._inputs
         U = np.concatenate((u_new, self._prev_inputs, self._prev2_inputs))
-        self._xu = self._Eu * self._xu + self._Au @ U
+        self._last_ratio = self.step_ratio(h)
+        Eu, Au = self._undelayed(self.h, self._last_ratio)
+        self._xu = Eu * self._xu + Au @ U
         if self._dl.size:
             pos = self._pos = (self._pos + 1) % self._nbuf
             buf = self._buf

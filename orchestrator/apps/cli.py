@@ -99,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="output folder for results, summary and plots")
     _system_options(run)
     run.add_argument("--algorithm", choices=ALGORITHMS, default=None)
+    run.add_argument("--no-error-estimate", action="store_true",
+                     help="no error estimate in the summary (it repeats the run at 2 and 4 times the step: "
+                          "+75 %% of the run's time)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=_app("cosim", "cmd_run"))
 

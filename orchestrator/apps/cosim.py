@@ -44,12 +44,14 @@ def cmd_build(a) -> int:
 
 
 def _with_options(sc, a):
-    """The scenario with the command line's --set, --algorithm, --step, --stop-time and
-    --call-timeout."""
+    """The scenario with the command line's --set, --algorithm, --step, --stop-time,
+    --call-timeout and --no-error-estimate."""
     if getattr(a, "set", None):
         sc = sc.with_parameters(parse_set(a.set))
     changes = {k: getattr(a, k, None) for k in ("algorithm", "step", "stop_time", "call_timeout")}
     changes = {k: v for k, v in changes.items() if v is not None}
+    if getattr(a, "no_error_estimate", False):
+        changes["error_estimate"] = False
     return sc.with_run(**changes) if changes else sc
 
 
@@ -61,9 +63,12 @@ def run_and_report(scenario_path, a, out: Path) -> int:
     res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
                        progress=None if not getattr(a, "no_progress", False) else False)
     s = res.summary
-    print(f"{s['title'] or scenario_path}: {s['status']}, {s['steps']} steps of {sc.run.step:g} s "
-          f"({s['settings']['algorithm']}), {s['wall_time_s']:.1f} s wall, "
-          f"{(s['real_time_factor'] or 0):.1f}x real time")
+    ad = s.get("adaptive")
+    steps = (f"{s['steps']} steps of {ad['smallest_step_s']:.3g}-{ad['largest_step_s']:.3g} s "
+             f"({ad['rejected_steps']} rejected)" if ad and ad["smallest_step_s"] is not None
+             else f"{s['steps']} steps of {sc.run.step:g} s")
+    print(f"{s['title'] or scenario_path}: {s['status']}, {steps} ({s['settings']['algorithm']}), "
+          f"{s['wall_time_s']:.1f} s wall, {(s['real_time_factor'] or 0):.1f}x real time")
     for name, st in res.statistics.items():
         if "std" in st:
             print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N, max {st['max']:.1f} N, "
@@ -76,6 +81,12 @@ def run_and_report(scenario_path, a, out: Path) -> int:
                       f"{wc['one_more_span_at_start_pct']:+.2f} % (start), {wc['one_more_span_at_end_pct']:+.2f} % "
                       f"(end), {wc['one_more_span_at_both_pct']:+.2f} % (both)"
                       + ("" if wc["under_1_pct"] else "  -- over 1 %: lengthen the line or shorten the window"))
+            ee = st.get("error_estimate")
+            if ee:
+                har = (f", largest harmonics {100 * ee['harmonics_rel_max']:.2g} %"
+                       if ee["harmonics_rel_max"] is not None else "")
+                print(f"  {'':>10}  error estimate of the step and the coupling: std {ee['sigma_N']:.2g} N "
+                      f"({100 * (ee['sigma_rel'] or 0):.2g} %){har} (order {ee['order']:g})")
     for w in s["warnings"]:
         print(f"pcosim: warning: {w}", file=sys.stderr)
     print(f"  wrote {', '.join(s.get('files', []))} to {out}")

@@ -67,7 +67,7 @@ UNITS = {
 
 #: The run settings a study may vary (as ``run.<name>``) with their units.
 RUN_SETTINGS = {"stop_time": "s", "step": "s", "tolerance": "", "max_iterations": "", "relaxation": "",
-                "record_every": ""}
+                "record_every": "", "error_tolerance": "", "max_step": "s"}
 
 #: The evaluation settings a study may vary (as ``evaluation.<name>``) with their units.
 EVALUATION_SETTINGS = {"start": "s", "end": "s", "lowpass_hz": "Hz", "span_length": "m"}

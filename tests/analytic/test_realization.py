@@ -97,10 +97,36 @@ def test_state_save_restore_is_exact():
     assert np.array_equal(np.array(first), np.array(second))
 
 
-def test_variable_step_refused():
-    R = ASM2Realization(SEED, 300 / 3.6, 1, h=1e-3)
+def _polynomial_run(model, steps, p, warmup=10, h0=1e-3):
+    """The outputs after ``warmup`` steps of ``h0`` then ``steps``, the input sampled from
+    the polynomial ``p`` of time."""
+    t = 0.0
+    for h in [h0] * warmup + list(steps):
+        t += h
+        model.set_inputs([p(t)] * len(model.input_names))
+        y = model.step(h)
+    return t, y
+
+
+@pytest.mark.parametrize("hold, p", [("foh", lambda t: 150 + 400 * t),
+                                     ("quadratic", lambda t: 150 + 400 * t - 900 * t * t)])
+def test_steps_of_any_size_integrate_a_held_polynomial_exactly(hold, p):
+    """Once the hold's samples are all on the polynomial (after the warm-up), the input it
+    reconstructs is the polynomial whatever the steps, wherever its samples sit: runs with
+    different steps to the same time end in the same state (to rounding)."""
+    runs = [[1e-3] * 40, [2e-3, 5e-4, 5e-4, 1e-3] * 10, [5e-4] * 20 + [2e-3] * 15]
+    ends = [_polynomial_run(ASM2Realization(SEED, 300 / 3.6, 1, mean_forces=(150, 150), hold=hold), r, p)
+            for r in runs]
+    assert all(abs(t - ends[0][0]) < 1e-12 for t, _ in ends)
+    for _, y in ends[1:]:
+        np.testing.assert_allclose(y, ends[0][1], rtol=1e-10)
+
+
+def test_a_step_change_with_delayed_responses_refused():
+    """Two pantographs: the delay lines hold the inputs of equal steps."""
+    R = ASM2Realization(SEED, 300 / 3.6, 2, 200.0, h=1e-3)
     R.step(1e-3)
-    with pytest.raises(cm.ParameterError, match="variable steps"):
+    with pytest.raises(cm.ParameterError, match="cannot change"):
         R.step(2e-3)
 
 

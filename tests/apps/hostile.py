@@ -221,7 +221,7 @@ CASES: list[Case] = [
              "[evaluation] start must be >= 0 s (got -5.0)"),
     scenario("evaluation end before start", _sc("start = 10.0 ", "start = 10.0\nend = 5.0\n"),
              "[evaluation] end must be after start (10.0 s) (got 5.0)"),
-    scenario("span_length negative", _sc("lowpass_hz = 20.0", "lowpass_hz = 20.0\nspan_length = -65.0"),
+    scenario("span_length negative", _sc("lowpass_hz = 20.0\nspan_length = 65.0 ", "lowpass_hz = 20.0\nspan_length = -65.0 "),
              "[evaluation] span_length must be > 0 m (got -65.0)"),
     scenario("record not an array", _sc('title = "ASM2', 'record = "x"\ntitle = "ASM2'),
              "'record' must be an array (record = [...]) (got str)"),

@@ -148,3 +148,53 @@ def test_slack_droppers_match_a_plain_direct_implementation():
     u_ref, S_ref = _reference_hht_with_slack(model, 97.5, 100.0, 700.0, n)
     assert S_ref.any() and np.array_equal(D.slack, S_ref)
     assert np.abs(D.u - u_ref).max() < 1e-9 * np.abs(u_ref).max()
+
+
+def test_a_step_change_keeps_the_motion_and_refactorises_once():
+    """Changing the step re-expresses the Newmark predictors: displacement, velocity and
+    acceleration are those before the change; each step size is factorised once; a state
+    saved at one step size and restored at another goes on with its own."""
+    m = assemble(load_design("uniform_string"), 1.0)
+    D = FEDynamics(m, h=1e-3, v=50.0, x0=100.0, initial_forces=[100.0])
+    for k in range(30):
+        D.set_inputs([100 + 30 * np.sin(k / 4)])
+        D.step(1e-3)
+    s = D.get_state()
+    u, v, a = D.u.copy(), D.vel.copy(), D.acc.copy()
+    D._change_step(5e-4)
+    np.testing.assert_allclose(D.vel, v, rtol=0, atol=1e-12 * np.abs(v).max())
+    np.testing.assert_allclose(D.acc, a, rtol=0, atol=1e-10 * np.abs(a).max())
+    assert np.array_equal(D.u, u)
+    D.set_inputs([120.0])
+    D.step(5e-4)
+    lu = D._lu
+    D.set_state(s)
+    assert D.h == 1e-3 and D._lu is not lu
+    D.step(5e-4)
+    assert D._lu is lu  # made once
+
+
+def test_halving_the_step_converges_at_second_order():
+    """HHT with alpha < 0 is second order: steps of 1 ms, of 0.5 ms and a mix of the two
+    (the scheme changing every other step) all approach the 0.125 ms result (RMS over the
+    whole millisecond instants of 0.2 s), the fixed steps by a factor 4 (3-5 asked), the mix
+    in between them."""
+    m = assemble(load_design("uniform_string"), 1.0)
+
+    def run(steps):
+        D = FEDynamics(m, h=steps[0], v=50.0, x0=100.0, initial_forces=[100.0])
+        ticks, out = 0, {}
+        for h in steps:
+            ticks += round(h / 1.25e-4)
+            t = ticks * 1.25e-4
+            D.set_inputs([100 + 40 * np.sin(2 * np.pi * 4 * t)])
+            w = D.step(h)[0]
+            if ticks % 8 == 0:
+                out[ticks] = w
+        return np.array([out[k] for k in sorted(out)])
+    ref = run([1.25e-4] * 1600)
+    e1 = np.sqrt(np.mean((run([1e-3] * 200) - ref) ** 2))
+    e2 = np.sqrt(np.mean((run([5e-4] * 400) - ref) ** 2))
+    em = np.sqrt(np.mean((run([1e-3, 5e-4, 5e-4] * 100) - ref) ** 2))
+    assert 3.0 < e1 / e2 < 5.0
+    assert e2 < em < e1

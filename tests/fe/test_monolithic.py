@@ -54,19 +54,26 @@ def design8(tmp_path_factory):
     return p
 
 
-def test_cosimulation_agrees_with_the_monolithic_solver(fmu_dir, design8):
+@pytest.mark.parametrize("acceleration", ["jacobian", "iqn-ils", "aitken"])
+def test_cosimulation_agrees_with_the_monolithic_solver(fmu_dir, design8, acceleration):
     """Iterative co-simulation (CatenaryFE + Pantograph3Mass FMUs, the default
-    1 ms step) against the monolithic solver, seed line of 8 spans at 300 km/h, F_m of Eq. 41;
-    sigma over spans 3-6 within 1 % (measured 1e-5 relative, the histories within 0.15 N of
-    30 N of sigma: the two differ only in the pantograph's integrator, exact against HHT)."""
+    1 ms step) with each update of the torn inputs against the monolithic solver, seed line of
+    8 spans at 300 km/h, F_m of Eq. 41: sigma over spans 3-6 within 1e-4 relative (the two
+    differ only in the pantograph's integrator, exact against HHT: 1e-5 measured), the
+    histories within 1 % of sigma; with the interface Jacobian, 2 sweeps a step."""
     x0, end = 65.0, SPANS * 65.0 - 130.0
     n = int(round((end - x0) / V / 1e-3))
     sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(design8), "catenary.x_start": x0,
                              "catenary.F_mean": F_M, "pantograph.F_static": F_M})
-    sc = sc.with_run(stop_time=n * 1e-3)
+    sc = sc.with_run(stop_time=n * 1e-3, acceleration=acceleration)
     res = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     assert res.outcome.status == "completed", res.outcome.message
+    assert res.summary["settings"]["acceleration"] == acceleration
+    sweeps = res.summary["iterations_per_step"]
+    assert sweeps["unconverged_steps"] == 0
+    if acceleration == "jacobian":
+        assert sweeps["mean"] == 2.0
     F_co = res.data["pantograph.F_contact"][1:]
     x = res.data["catenary.x_1"][1:]
     S, out = _run_monolithic(assemble(load_design(design8)), V, x0, n)
@@ -74,5 +81,5 @@ def test_cosimulation_agrees_with_the_monolithic_solver(fmu_dir, design8):
     w = (x > 130.0) & (x < end)
     s_co, s_mono = F_co[w].std(), F_mono[w].std()
     assert s_mono > 10.0  # a real dynamic response, not a flat line
-    assert s_co == pytest.approx(s_mono, rel=0.01)
+    assert s_co == pytest.approx(s_mono, rel=1e-4)
     assert np.abs(F_co - F_mono).max() < 0.01 * s_mono

@@ -106,3 +106,31 @@ def test_shipped_fe_scenarios_have_no_dropper_in_compression(fmu_dir, name, tmp_
     assert res.data["catenary.n_slack_droppers"].max() >= 1  # droppers do slacken at 300 km/h
     for st in res.statistics.values():
         assert st["window_check"]["under_1_pct"]
+
+
+def test_a_first_step_retried_at_another_step_size_starts_from_rest(fmu_dir, short_design):
+    """The FMU is factorised for 1 ms at initialisation and again at a first step of another
+    size; a state saved before that first step and restored (iterative coupling's retry)
+    must bring back the model it belongs to, so the retry starts from rest as the first try."""
+    def first_step(retry):
+        inst = FmuInstance("fe", fmu_dir / "CatenaryFE.fmu")
+        inst.enter_initialization(0.0)
+        inst.set_parameters({"design": str(short_design), "x_start": 70.0, "F_mean": 150.0})
+        inst.exit_initialization()
+        get, _ = inst.real_accessor(["w_1"])
+        _, set_ = inst.real_accessor(["F_contact_1"])
+        w0 = get()[0]  # the static uplift under F_mean
+        s = inst.get_state()
+        if retry:
+            set_([400.0])
+            inst.do_step(0.0, 2e-3)
+            inst.set_state(s)
+        set_([160.0])
+        inst.do_step(0.0, 2e-3)
+        w = get()[0] - w0
+        inst.free_state(s)
+        inst.close()
+        return w
+    w = first_step(retry=False)
+    assert abs(w) < 1e-3  # 10 N more and 17 cm on along the static shape: a fraction of a millimetre
+    assert first_step(retry=True) == w

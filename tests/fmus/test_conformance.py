@@ -43,13 +43,13 @@ H = 1e-3  # communication step [s]
 #: parameter (None: the FMU has none), whether every step must be as long as the first
 FMUS = {
     "Pantograph3Mass": dict(inp="z_wire", good=5.3, unit="m", out="F_contact", real="F_static",
-                            integer="input_interpolation", string=None, fixed_step=False),
+                            integer="input_interpolation", string=None),
     "Pantograph2Mass": dict(inp="z_wire", good=5.3, unit="m", out="F_contact", real="F_static",
-                            integer="input_interpolation", string=None, fixed_step=False),
+                            integer="input_interpolation", string=None),
     "CatenaryASM2": dict(inp="F_contact_1", good=150.0, unit="N", out="z_wire_1", real="T",
-                         integer="n_pantographs", string="z0_harmonics", fixed_step=True),
+                         integer="n_pantographs", string="z0_harmonics"),
     "CatenaryFE": dict(inp="F_contact_1", good=150.0, unit="N", out="z_wire_1", real="x_start",
-                       integer="n_pantographs", string="design", fixed_step=True),
+                       integer="n_pantographs", string="design"),
 }
 
 START = [(["instantiate"], OK), (["setup", 0.0], OK), (["enter"], OK), (["exit"], OK)]
@@ -89,14 +89,9 @@ def refused_steps(f):
         (["step", 0.0, "nan"], DISCARD, "step size must be finite and > 0 s (got nan)"),
         (["step", 0.0, "inf"], DISCARD, "step size must be finite and > 0 s (got inf)"),
         (["step", 0.0, H], OK)]
-    if f["fixed_step"]:
-        seq += [(["step", H, 2 * H], DISCARD, "fixed communication step size, 0.001 s since its first step"),
-                (["lastsuccess"], OK, None, lambda t: t == pytest.approx(H)),
-                (["step", H, H], OK)]
-    else:
-        seq += [(["step", H, 2 * H], OK), (["lastsuccess"], OK, None, lambda t: t == pytest.approx(3 * H)),
-                (["step", 3 * H, H], OK)]
-    t = 2 * H if f["fixed_step"] else 4 * H
+    seq += [(["step", H, 2 * H], OK), (["lastsuccess"], OK, None, lambda t: t == pytest.approx(3 * H)),
+            (["step", 3 * H, H], OK)]  # every FMU here takes steps of any size
+    t = 4 * H
     return seq + [
         (["set", i, "nan"], OK),
         (["get", f["out"]], OK),

@@ -155,9 +155,45 @@ def test_native_fmu_in_mm_runs_iteratively_and_agrees_with_its_closed_form(nativ
     assert done.returncode == 0, done.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["settings"]["algorithm"] == "iterative"
+    # it gives no step derivatives: the coupling is accelerated by IQN-ILS, and says why
+    assert s["settings"]["acceleration"] == "iqn-ils"
+    assert "IQN-ILS" in s["settings"]["coupling"] and "instance 'pantograph'" in s["settings"]["coupling"]
+    assert s["iterations_per_step"]["unconverged_steps"] == 0
     assert s["units"] == ["connection catenary.z_wire_1 -> pantograph.z_wire: converted from 'm' to 'mm'"]
     amp, phase, sigma = _errors(scenario, tmp_path / "out")
     assert amp < 0.01 and phase < 0.01 and sigma < 0.01, (amp, phase, sigma)
+
+
+def test_the_jacobian_asked_of_an_fmu_without_step_derivatives_is_refused_in_one_line(native_fmu, tmp_path):
+    scenario = _scenario(tmp_path, native_fmu)
+    scenario.write_text(scenario.read_text().replace("max_iterations = 20", 'max_iterations = 20\nacceleration = "jacobian"'))
+    done = _run(scenario, tmp_path / "out", "--stop-time", "0.1")
+    assert done.returncode == 2, done.stderr
+    err = done.stderr.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err
+    for part in ("acceleration 'jacobian'", "instance 'pantograph'", "'iqn-ils'"):
+        assert part in err
+
+
+def test_adaptive_steps_are_refused_for_an_fmu_with_a_fixed_step_in_one_line(native_fmu, tmp_path):
+    """The native pantograph declared canHandleVariableCommunicationStepSize = false."""
+    import zipfile
+
+    fixed = tmp_path / "FixedStepPantograph.fmu"
+    with zipfile.ZipFile(native_fmu) as src, zipfile.ZipFile(fixed, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'canHandleVariableCommunicationStepSize="true"',
+                                    b'canHandleVariableCommunicationStepSize="false"')
+            dst.writestr(item, data)
+    scenario = _scenario(tmp_path, fixed)
+    done = _run(scenario, tmp_path / "out", "--algorithm", "adaptive", "--stop-time", "0.1")
+    assert done.returncode == 2, done.stderr
+    err = done.stderr.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err
+    for part in ("instance 'pantograph'", "canHandleVariableCommunicationStepSize = false", "'adaptive'"):
+        assert part in err
 
 
 def test_parameters_of_every_fmi2_type_are_set_with_type_checks(native_fmu, tmp_path):

@@ -105,3 +105,28 @@ def test_bad_step_and_input():
         d.step(0.0)
     with pytest.raises(Exception, match="not finite"):
         d.set_inputs([np.nan])
+
+
+@pytest.mark.parametrize("hold, p", [("foh", lambda t: 5.3 + 0.02 * t),
+                                     ("quadratic", lambda t: 5.3 + 0.02 * t - 0.05 * t * t)])
+def test_steps_of_any_size_integrate_a_held_polynomial_exactly(hold, p):
+    """In contact the motion is linear and each step exact for the input the hold
+    reconstructs, which after the warm-up is the polynomial whatever the steps: runs with
+    different steps to the same time end in the same state (to rounding)."""
+    from dataclasses import replace
+
+    from pantograph_model import SEED_PANTOGRAPH, SEED_UPLIFT
+    params = replace(SEED_PANTOGRAPH, F_static=SEED_UPLIFT)
+    ends = []
+    for steps in ([1e-3] * 40, [2e-3, 5e-4, 5e-4, 1e-3] * 10, [5e-4] * 20 + [2e-3] * 15):
+        P = PantographDynamics(params, z_wire0=5.3, hold=hold)
+        t = 0.0
+        for h in [1e-3] * 10 + steps:
+            t += h
+            P.set_inputs([p(t)])
+            y = P.step(h)
+        assert P.in_contact
+        ends.append((t, y))
+    for t, y in ends[1:]:
+        assert abs(t - ends[0][0]) < 1e-12
+        np.testing.assert_allclose(y, ends[0][1], rtol=1e-10)
