@@ -14,8 +14,8 @@ those above HARMONIC_SHARE of the largest. All three runs are measured at the sa
 share (every 4th of the run at h), so that the digital low-pass, whose response depends
 on the sampling rate, is the same filter for each.
 
-The same estimate over one pair of steps (two of h against one of 2 h from the same state)
-drives the adaptive algorithm (:class:`~orchestrator.algorithms.Adaptive`).
+The adaptive algorithm (:class:`~orchestrator.algorithms.Adaptive`) controls its steps by a
+local estimate instead, which costs no further steps: the interface defect of each step.
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ __all__ = ["NOMINAL_ORDER", "ORDER_TRUST", "HARMONIC_SHARE", "force_measures", "
 
 #: The order in the communication step of each algorithm's error where it cannot be observed
 #: (iterative: third order with the FMUs' parabolic input interpolation)
-NOMINAL_ORDER = {"jacobi": 1.0, "gauss-seidel": 1.0, "auto": 2.0, "iterative": 3.0, "adaptive": 3.0}
+NOMINAL_ORDER = {"jacobi": 1.0, "gauss-seidel": 1.0, "auto": 2.0, "iterative": 3.0}
 
 #: The observed order is used where it is within this of the nominal one
 ORDER_TRUST = 1.0

@@ -100,8 +100,10 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
                 outcome = simulate(exe, algo, observers, n_steps, interrupts, watchdog)
         finally:
             exe.close()
-        if outcome.status == "completed" and sc.run.error_estimate and sc.run.algorithm != "adaptive":
-            run.companions = _companions(sc, paths, build_dir, interrupts)
+        if outcome.status == "completed" and sc.run.error_estimate:
+            run.companions = (_companions(sc, paths, build_dir, interrupts) if sc.run.algorithm != "adaptive" else
+                              {COMPANION_FACTORS[0]: "an adaptive run keeps its own local error under "
+                                                     "[run] error_tolerance (see 'adaptive')"})
         result = run.finish(outcome, rec, folder)
         result.late_signal = interrupts.signal if interrupts.requested and outcome.status != "interrupted" else None
     return result
