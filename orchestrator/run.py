@@ -101,9 +101,15 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
         finally:
             exe.close()
         if outcome.status == "completed" and sc.run.error_estimate:
-            run.companions = (_companions(sc, paths, build_dir, interrupts) if sc.run.algorithm != "adaptive" else
-                              {COMPANION_FACTORS[0]: "an adaptive run keeps its own local error under "
-                                                     "[run] error_tolerance (see 'adaptive')"})
+            ev = sc.evaluation
+            window = min(ev.end if ev.end is not None else sc.run.stop_time, sc.run.stop_time) - ev.start
+            if sc.run.algorithm == "adaptive":
+                run.companions = {COMPANION_FACTORS[0]: "an adaptive run keeps its own local error under "
+                                                        "[run] error_tolerance (see 'adaptive')"}
+            elif window < 8 * COMPANION_FACTORS[-1] * sc.run.step * sc.run.record_every:
+                run.companions = {COMPANION_FACTORS[0]: "the evaluation window is too short for the companion runs"}
+            else:
+                run.companions = _companions(sc, paths, build_dir, interrupts)
         result = run.finish(outcome, rec, folder)
         result.late_signal = interrupts.signal if interrupts.requested and outcome.status != "interrupted" else None
     return result

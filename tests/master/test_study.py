@@ -315,7 +315,7 @@ def test_ctrl_c_on_local_processes_keeps_the_finished_cases(tmp_path, fmu_dir):
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "the finished ones kept" in err
     status = [r["status"] for r in _table(out)]
-    assert status[0] == "completed" and status.count("not run") >= 3
+    assert "completed" in status[:2] and status.count("not run") >= 3  # the first to finish: either short case
     assert set(status) <= {"completed", "interrupted", "not run"}
 
 
