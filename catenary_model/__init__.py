@@ -1,8 +1,9 @@
 """Models of the catenary (numpy/scipy only, no FMI). Three of them, one subpackage each:
 
 - :mod:`catenary_model.analytic` -- the closed-form string models ASM1 and ASM2: roots of the
-  dispersion polynomial, receptances, the steady contact forces of one or two pantographs
-  for a height profile, sigma, the optimal separations (the seed paper's Eqs. 2-52);
+  dispersion polynomial, receptances, the steady contact forces of N pantographs for a
+  height profile, sigma, the interference of each on each and the optimal separations of
+  two (the seed paper's Eqs. 2-52);
 - :mod:`catenary_model.realization` -- ASM2 in time: its moving-frame receptances fitted as
   rational models with a delay and stepped exactly (:class:`ASM2Realization`);
 - :mod:`catenary_model.fe` -- the finite-element catenary: designs, the static initial
@@ -12,7 +13,8 @@
 
 The analytic names are re-exported here with the time-stepping and design entry points.
 Equation numbers refer to the seed paper. Conventions: pantographs move in +x at speed v,
-xi = x - v t, point 1 leads at x = v t + L, point 2 trails at x = v t, a contact force
+xi = x - v t, pantograph i runs at x = v t + d_i (:mod:`catenary_model.contacts`: point 1
+leads, point N trails at x = v t; two pantographs: point 1 at v t + L), a contact force
 F > 0 pushes the wire up.
 """
 from pantograph_model.base import InputError, ParameterError
@@ -23,12 +25,15 @@ from .analytic import (ASM1Parameters, ASM2Parameters, SEED_ASM2, support_stiffn
                        dispersion_coefficients, Poles, poles, labelled_poles, asm1_poles, displacement, H11,
                        H12, H21, receptances, ProfileError, HeightProfile, harmonic_profile, parse_harmonic,
                        parse_harmonics, read_profile, write_profile, single_contact_force,
-                       double_contact_forces, contact_force_std, SteadyResult, steady_contact_forces,
+                       double_contact_forces, multiple_contact_forces, interference_forces, interference_matrix,
+                       contact_force_std, SteadyResult, steady_contact_forces,
                        sigma_vs_speed, dynamic_stiffness, wave_receptance_k2, interference_coefficient,
                        approximate_trailing_force, optimal_separations, interference_phases, wavelength_v0,
                        fit_density)
 from .fe import (CatenaryDesign, DesignError, FEDynamics, FEModel, FEMonolithic, InitialConfiguration,
                  assemble, initial_configuration, load_design)
+from . import contacts
+from .contacts import check_offsets, contact_offsets, parse_offsets
 from .realization import ASM2Realization, fit_receptance
 
 __all__ = ["InputError", "ParameterError", "analytic", "realization", "fe",
@@ -42,6 +47,8 @@ __all__ = ["InputError", "ParameterError", "analytic", "realization", "fe",
            "dynamic_stiffness", "wave_receptance_k2", "interference_coefficient",
            "approximate_trailing_force", "optimal_separations", "interference_phases",
            "wavelength_v0", "fit_density",
+           "contacts", "check_offsets", "contact_offsets", "parse_offsets", "multiple_contact_forces",
+           "interference_forces", "interference_matrix",
            "ASM2Realization", "fit_receptance",
            "CatenaryDesign", "DesignError", "load_design", "InitialConfiguration", "initial_configuration",
            "FEModel", "assemble", "FEDynamics", "FEMonolithic"]

@@ -1,9 +1,11 @@
 """FMU `CatenaryASM2`: the ASM2 string as a moving-frame receptance model (FMI 2.0 CS, pythonfmu).
 
-Inputs ``F_contact_1``, ``F_contact_2`` [N]; outputs the wire heights ``z_wire_1``,
-``z_wire_2`` [m] at the contact points and their positions ``x_1``, ``x_2`` [m]. With two
-pantographs point 1 leads at ``x_start + v t + L`` and point 2 trails at ``x_start + v t``;
-with one, point 1 is at ``x_start + v t`` and the ``_2`` outputs repeat point 1.
+Inputs ``F_contact_i`` [N]; outputs the wire heights ``z_wire_i`` [m] at the contact points
+and their positions ``x_i`` [m], i = 1..n_pantographs (up to ``MAX_PANTOGRAPHS`` ports).
+Pantograph i runs at ``x_start + v t + d_i`` with the offsets d from ``n_pantographs``, ``L``
+and ``offsets`` (``catenary_model.contacts``): two pantographs, point 1 leads at
+``x_start + v t + L`` and point 2 trails at ``x_start + v t``; the ports beyond
+n_pantographs repeat the trailing point.
 ``z_wire = z0(x) + w`` with z0 the initial height (a file or harmonics of a span) and ``w``
 from ``catenary_model.realization.ASM2Realization`` (fitted receptances, exact in time), which starts at
 the steady deflection under ``F_mean``. This class only registers variables and delegates.
@@ -15,9 +17,10 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.analytic import SEED_ASM2
 from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
-from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, Fmi2Status, StateAndRealIO,
-                                add_step_derivatives, catenary_derivative_rows, catenary_jacobian,
-                                contact_parameters, get_reals, hold_mode, pin_globals, register_table)
+from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, CATENARY_POINT_OUTPUTS, Fmi2Status,
+                                StateAndRealIO, add_step_derivatives, catenary_derivative_rows, catenary_jacobian,
+                                contact_inputs, contact_offsets_of, contact_parameters, get_reals, hold_mode,
+                                pin_globals, register_table, write_points)
 
 _TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
     ("T", "parameter", "fixed", "N", "string tension", SEED_ASM2.T),
@@ -38,15 +41,15 @@ _TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
      "and ramp from the previous ones; 2: the parabola through them and the two previous", 0),
 ]
 
-_DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2")}
+_DEPENDENCIES = {n: [] for n in CATENARY_POINT_OUTPUTS}
 
 
 class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
-    # steps of any size with one pantograph; with two, the delay lines refuse a changed step
+    # steps of any size with one pantograph; with more, the delay lines refuse a changed step
     author = "pcosim"
-    description = "ASM2 catenary (string on a visco-elastic layer, Kelvin-Voigt damping) for 1 or 2 moving pantographs"
+    description = "ASM2 catenary (string on a visco-elastic layer, Kelvin-Voigt damping) for 1 to 8 moving pantographs"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -79,10 +82,7 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
         try:
             self.check_parameters()
             params = cm.ASM2Parameters(T=self.T, k=self.k, mu=self.mu, alpha=self.alpha, beta=self.beta)
-            if self.n_pantographs not in (1, 2):
-                raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")
-            if self.n_pantographs == 2 and not self.L > 0:
-                raise ValueError(f"parameter 'L' must be > 0 for two pantographs (got {self.L:g})")
+            offsets = contact_offsets_of(self)
             if not (np.isfinite(self.speed) and self.speed > 0):
                 raise ValueError(f"parameter 'speed' must be > 0 m/s (got {self.speed:g})")
             if self.z0_file:
@@ -97,8 +97,7 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
                 nmax = max(amps) if amps else 1
                 profile = cm.harmonic_profile(self.span_length, amps, mean=self.z0_mean,
                                               samples=max(520, 4 * nmax + 8))
-            self.model = cm.ASM2Realization(params, self.speed, int(self.n_pantographs), self.L,
-                                         mean_forces=(self.F_mean, self.F_mean),
+            self.model = cm.ASM2Realization(params, self.speed, offsets=offsets, mean_forces=(self.F_mean,),
                                          hold=hold_mode(self.input_interpolation),
                                          tol=self.fit_tolerance)
         except ValueError as exc:
@@ -130,20 +129,12 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     def _publish(self, out=None):
         t = self._extra_state["t"]
         w = (self.model.outputs() if out is None else out).tolist()
-        x2 = self.x_start + self.speed * t
-        if self.model.n == 2:
-            x1, w1, w2 = x2 + self.L, w[0], w[1]
-        else:
-            x1 = x2
-            w1 = w2 = w[0]
-        self.x_1, self.x_2, self.w_1, self.w_2 = x1, x2, w1, w2
-        self.z_wire_1 = self._z0_at(x1) + w1
-        self.z_wire_2 = self._z0_at(x2) + w2 if self.model.n == 2 else self.z_wire_1
+        x = [self.x_start + self.speed * t + d for d in self.model.offsets]
+        write_points(self, x, w, [self._z0_at(xi) + wi for xi, wi in zip(x, w)])
 
     def do_step(self, current_time, step_size):
         try:
-            self.model.set_inputs((self.F_contact_1, self.F_contact_2) if self.model.n == 2
-                                  else (self.F_contact_1,))
+            self.model.set_inputs(contact_inputs(self, self.model.n))
             out = self.model.step(step_size)
         except Exception as exc:
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)

@@ -1,8 +1,8 @@
-"""FMU `CatenaryFE`: the finite-element catenary for 1 or 2 moving pantographs (FMI 2.0 CS).
+"""FMU `CatenaryFE`: the finite-element catenary for 1 to 8 moving pantographs (FMI 2.0 CS).
 
-Same interface as `CatenaryASM2` (inputs ``F_contact_1``, ``F_contact_2``; outputs
-``z_wire_1``, ``z_wire_2``, ``x_1``, ``x_2``, ``w_1``, ``w_2``) plus ``uplift_max``, the
-largest steady-arm uplift at the moment, ``uplift_1`` and ``uplift_2`` (at the steady arm
+Same interface as `CatenaryASM2` (inputs ``F_contact_i``; outputs ``z_wire_i``, ``x_i``,
+``w_i``, i = 1..n_pantographs, the offsets from ``n_pantographs``, ``L`` and ``offsets``) plus
+``uplift_max``, the largest steady-arm uplift at the moment, ``uplift_i`` (at the steady arm
 nearest each contact point: their maxima over a run are each pantograph's maximum uplift),
 ``dropper_force_min`` and ``n_slack_droppers``. The design is a preset (seed, en50318_2002) or a
 design TOML file, with random dropper length errors if ``dropper_length_sd`` > 0 (drawn from
@@ -18,16 +18,19 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
 from catenary_model.fe.design import MAX_DROPPER_LENGTH_SD
-from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, Fmi2Status, StateAndRealIO,
-                                add_step_derivatives, catenary_derivative_rows, catenary_jacobian,
-                                contact_parameters, hold_mode, pin_globals, register_table)
+from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, CATENARY_POINT_OUTPUTS, MAX_PANTOGRAPHS,
+                                Fmi2Status, StateAndRealIO, add_step_derivatives, catenary_derivative_rows,
+                                catenary_jacobian, contact_inputs, contact_offsets_of, contact_parameters, hold_mode,
+                                pin_globals, register_table, write_points)
 
 _DESIGNS_OWN = -1  # a tolerance parameter at this value takes the design's
 
 _TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
     ("uplift_max", "output", "continuous", "m", "largest uplift of the contact wire at a steady arm, now", 0.0),
-    ("uplift_1", "output", "continuous", "m", "uplift of the steady arm nearest to contact point 1, now", 0.0),
-    ("uplift_2", "output", "continuous", "m", "uplift of the steady arm nearest to contact point 2, now", 0.0),
+] + [
+    (f"uplift_{i}", "output", "continuous", "m", f"uplift of the steady arm nearest to contact point {i}, now", 0.0)
+    for i in range(1, MAX_PANTOGRAPHS + 1)
+] + [
     ("dropper_force_min", "output", "continuous", "N",
      "smallest force in a taut dropper, now (slack droppers carry none; never < 0)", 0.0),
     ("n_slack_droppers", "output", "continuous", "", "number of slack droppers, now", 0.0),
@@ -43,8 +46,9 @@ _TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
     ("dropper_seed", "parameter", "fixed", "",
      "seed of the droppers' length errors (the same seed, the same errors), >= 0; -1: the design's", _DESIGNS_OWN),
 ]
-_DEPENDENCIES = {n: [] for n in ("z_wire_1", "z_wire_2", "x_1", "x_2", "w_1", "w_2", "uplift_max", "uplift_1", "uplift_2",
-                                  "dropper_force_min", "n_slack_droppers")}
+DERIVED = ("uplift_max",) + tuple(f"uplift_{i}" for i in range(1, MAX_PANTOGRAPHS + 1)) + (
+    "dropper_force_min", "n_slack_droppers")
+_DEPENDENCIES = {n: [] for n in CATENARY_POINT_OUTPUTS + DERIVED}
 
 
 class CatenaryFE(StateAndRealIO, Fmi2Slave):
@@ -52,7 +56,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
     DEPENDENCIES = _DEPENDENCIES
     # steps of any size: the model factorises its scheme once per step size
     author = "pcosim"
-    description = ("finite-element catenary (tensioned beams, slack droppers, HHT-alpha) for 1 or 2 "
+    description = ("finite-element catenary (tensioned beams, slack droppers, HHT-alpha) for 1 to 8 "
                    "moving pantographs")
 
     def __init__(self, **kwargs):
@@ -68,10 +72,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
                                        speed_ratio, with_tolerances)
         try:
             self.check_parameters()
-            if self.n_pantographs not in (1, 2):
-                raise ValueError(f"parameter 'n_pantographs' must be 1 or 2 (got {self.n_pantographs})")
-            if self.n_pantographs == 2 and not self.L > 0:
-                raise ValueError(f"parameter 'L' must be > 0 for two pantographs (got {self.L:g})")
+            self._contact_offsets = contact_offsets_of(self)
             if not self.speed >= 0:
                 raise ValueError(f"parameter 'speed' must be >= 0 m/s (got {self.speed:g})")
             check_mesh_size(self.mesh_size, "parameter 'mesh_size'")
@@ -97,21 +98,15 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self._make(1e-3)  # factorised for 1 ms; for another step size when a step first has it
         self._write(self.model.positions(0.0), self.model.outputs())
 
-    def _offsets(self):
-        return (self.L, 0.0) if self.n_pantographs == 2 else (0.0,)
-
     def _make(self, h):
         from catenary_model.fe import FEDynamics
-        self.model = FEDynamics(self.fe, h=h, v=self.speed, x0=self.x_start, offsets=self._offsets(),
-                                initial_forces=[self.F_mean] * self.n_pantographs, hold=self._hold)
+        d = self._contact_offsets
+        self.model = FEDynamics(self.fe, h=h, v=self.speed, x0=self.x_start, offsets=d,
+                                initial_forces=[self.F_mean] * len(d), hold=self._hold)
 
     def _write(self, x, w):
         z = self.fe.config.contact_height(x)
-        self.x_1, self.w_1, self.z_wire_1 = float(x[0]), float(w[0]), float(z[0] + w[0])
-        if self.n_pantographs == 2:
-            self.x_2, self.w_2, self.z_wire_2 = float(x[1]), float(w[1]), float(z[1] + w[1])
-        else:
-            self.x_2, self.w_2, self.z_wire_2 = self.x_1, self.w_1, self.z_wire_1
+        write_points(self, x.tolist(), w.tolist(), (z + w).tolist())
 
     def _derived(self) -> dict:
         """The monitoring outputs, computed when read (not at every retry of a step) for the
@@ -125,8 +120,9 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         x = m.positions(m.time)
         xs = self.fe.config.support_x
         near = [int(np.argmin(np.abs(xs - xi))) for xi in x]
-        out = {"uplift_max": float(uplift.max()), "uplift_1": float(uplift[near[0]]),
-               "uplift_2": float(uplift[near[-1]]), "dropper_force_min": 0.0, "n_slack_droppers": 0.0}
+        out = {"uplift_max": float(uplift.max()), "dropper_force_min": 0.0, "n_slack_droppers": 0.0}
+        for i in range(MAX_PANTOGRAPHS):
+            out[f"uplift_{i + 1}"] = float(uplift[near[min(i, len(near) - 1)]])
         if m.n_droppers:
             T = m.dropper_tension()
             taut = ~m.slack
@@ -137,8 +133,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
 
     def do_step(self, current_time, step_size):
         try:
-            F = (self.F_contact_1, self.F_contact_2) if self.n_pantographs == 2 else (self.F_contact_1,)
-            self.model.set_inputs(F)
+            self.model.set_inputs(contact_inputs(self, len(self._contact_offsets)))
             w = self.model.step(step_size)
             self._extra_state["t"] = current_time + step_size
             self._write(self.model.positions(self.model.time), w)
@@ -146,9 +141,6 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             self.log(f"t = {current_time + step_size:.6g} s: {exc}", Fmi2Status.error)
             raise
         return True
-
-
-DERIVED = ("uplift_max", "uplift_1", "uplift_2", "dropper_force_min", "n_slack_droppers")
 
 
 def _derived_property(name):

@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from .stats import harmonics_of_record, lowpass
+from .stats import filtered_window, harmonics_of_record
 
 __all__ = ["NOMINAL_ORDER", "ORDER_TRUST", "HARMONIC_SHARE", "force_measures", "richardson", "estimate"]
 
@@ -38,8 +38,10 @@ ORDER_TRUST = 1.0
 HARMONIC_SHARE = 0.02
 
 
-def force_measures(t, F, x, start: float, end: float | None, lowpass_hz: float, span: float | None) -> dict | None:
-    """sigma [N] of the low-passed force ``F`` over [start, end] and, with a span length
+def force_measures(t, F, x, start: float, end: float | None, lowpass_hz: float, span: float | None,
+                   kind: str = "butterworth", order: int = 4) -> dict | None:
+    """sigma [N] of the force ``F`` low-passed (the filter of ``kind`` and ``order``,
+    :func:`~orchestrator.stats.filtered_window`) over [start, end] and, with a span length
     ``span`` [m] and contact positions ``x`` [m], the complex amplitudes of the force's span
     harmonics n = 1 .. (the last below ``lowpass_hz``) over that window; None if the window
     holds fewer than 8 samples."""
@@ -48,7 +50,8 @@ def force_measures(t, F, x, start: float, end: float | None, lowpass_hz: float, 
     sel = (t >= start - 1e-12) & (t <= end + 1e-12)
     if np.count_nonzero(sel) < 8:
         return None
-    out = {"sigma": float(np.std(lowpass(t, F, lowpass_hz)[sel])), "n": [], "harmonics": np.zeros(0, complex)}
+    out = {"sigma": float(np.std(filtered_window(t, F, sel, lowpass_hz, kind, order))), "n": [],
+           "harmonics": np.zeros(0, complex)}
     if span and x is not None and np.count_nonzero(sel) > 8:
         xs = np.asarray(x, float)[sel]
         v = (xs[-1] - xs[0]) / (t[sel][-1] - t[sel][0])

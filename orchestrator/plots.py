@@ -30,7 +30,7 @@ def contact_force_figure(path: Path, sc, t, data) -> None:
     x_end = float(data[last][-1])
     for role in sc.pantographs:
         x, F = data[role.position], data[role.force]
-        Ff = lowpass(t, F, ev.lowpass_hz)
+        Ff = lowpass(t, F, ev.lowpass_hz, ev.filter, ev.filter_order)
         axes[0].plot(x, Ff, lw=0.6, label=role.name)
         near = (x >= x_end - 130.0) & (x <= x_end)  # the same stretch of line for every pantograph
         axes[1].plot(x[near], F[near], lw=0.5, alpha=0.5, label=f"{role.name}: raw")

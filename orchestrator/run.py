@@ -19,6 +19,7 @@ from pantograph_model.base import InputError
 from .accuracy import NOMINAL_ORDER, estimate, force_measures
 from .algorithms import Adaptive, Iterative, make_algorithm
 from .build import resolve_fmus, source_digest
+from .closed_form import closed_form_figure, closed_form_summary
 from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate, to_ticks
 from .fmi import FmuError, model_info, unit_definitions
 from .observers import Bound, Guard, ProgressBar, Recorder
@@ -26,7 +27,7 @@ from .output import OutputFolder
 from .plots import contact_force_figure
 from .scenario import Scenario, ScenarioError
 from .ssp import load_system
-from .stats import en50317_statistics, window_max, window_sensitivity
+from .stats import en50317_statistics, filter_description, window_max, window_sensitivity
 
 __all__ = ["RunResult", "run_scenario"]
 
@@ -226,17 +227,23 @@ class _Run:
         data = {ref: rec.column(ref) for ref in rec.variables} if rec is not None else {}
         stats = {}
         for role in sc.pantographs if rec is not None else ():
-            stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz)
+            stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz,
+                                                  ev.filter, ev.filter_order)
             if role.uplift:
                 stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
             if ev.span_length and role.position:
                 stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
                                                                       ev.start, ev.end, ev.span_length,
-                                                                      ev.lowpass_hz)
+                                                                      ev.lowpass_hz, ev.filter, ev.filter_order)
         estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
         summary = self._summary(outcome, t, stats)
         if estimate is not None:
             summary["error_estimate"] = estimate
+        try:
+            summary["closed_form"] = closed_form_summary(sc, self.paths, t, data, self.couplings)
+        except Exception as exc:  # a comparison that fails must not cost the run its files
+            summary["closed_form"] = {"applies": False, "reason": f"the comparison failed ({type(exc).__name__}: "
+                                                                  f"{exc}); the run's own results are unaffected"}
         if folder is not None:
             _write(folder, summary, sc, t, data, self.write_plots)
         return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
@@ -258,7 +265,8 @@ class _Run:
         def measures(tt, dd, role, k):
             s = slice(None, None, every // (k * sc.run.record_every))
             x = dd[role.position][s] if role.position else None
-            return force_measures(tt[s], dd[role.force][s], x, ev.start, ev.end, ev.lowpass_hz, ev.span_length)
+            return force_measures(tt[s], dd[role.force][s], x, ev.start, ev.end, ev.lowpass_hz, ev.span_length,
+                                  ev.filter, ev.filter_order)
 
         nominal = NOMINAL_ORDER.get(self.algo.name, 1.0)
         for role in sc.pantographs:
@@ -289,6 +297,7 @@ class _Run:
                          "acceleration": algo._mode if iterative else None,
                          "evaluation_window_s": [ev.start, ev.end if ev.end is not None else sc.run.stop_time],
                          "lowpass_hz": ev.lowpass_hz,
+                         "filter": filter_description(ev.lowpass_hz, ev.filter, ev.filter_order),
                          "limits": {"force_N": sc.run.force_limit, "height_m": sc.run.height_limit,
                                     "call_timeout_s": sc.run.call_timeout,
                                     "setup_timeout_s": sc.run.setup_timeout}},
@@ -335,6 +344,9 @@ def _write(folder: OutputFolder, summary: dict, sc: Scenario, t: np.ndarray, dat
     if write_plots and t.size > 8 and sc.pantographs:
         folder.add("contact_force.png", lambda path: contact_force_figure(path, sc, t, data))
         files.insert(2, "contact_force.png")
+    if write_plots and summary.get("closed_form", {}).get("applies"):
+        folder.add("closed_form.png", lambda path: closed_form_figure(path, summary["closed_form"]))
+        files.insert(-1, "closed_form.png")
     summary["files"] = files
     folder.add("summary.json", lambda path: path.write_text(json.dumps(summary, indent=2, default=float)))
     folder.commit()

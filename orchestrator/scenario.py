@@ -11,10 +11,12 @@ import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from pantograph_model import PantographParameters
 from pantograph_model.base import InputError, read_toml
 
 from .algorithms import ACCELERATIONS, ALGORITHMS
 from .fmi import model_info, unit_definitions
+from .stats import FILTERS
 
 __all__ = ["ScenarioError", "Instance", "Connection", "Coupling", "unit_conversion", "PantographRole",
            "RunSettings", "Evaluation", "Scenario", "load_scenario", "parse_scenario"]
@@ -91,6 +93,8 @@ class PantographRole:
     position: str
     height: str = ""
     uplift: str = ""  # steady-arm uplift near this pantograph [m] (FE catenary)
+    # its lumped chain {m, c, k (lists, head first), k_h}: its receptance for the closed form
+    lumped: dict | None = field(default=None, hash=False)
 
 
 @dataclass(frozen=True)
@@ -121,6 +125,12 @@ class Evaluation:
     end: float | None = None
     lowpass_hz: float = 20.0
     span_length: float | None = None  # [m]: report how sigma moves if one more span is left out
+    filter: str = "butterworth"  # the low-pass of std, max, min (stats.FILTERS): zero-phase Butterworth or ideal
+    filter_order: int = 4  # the Butterworth's order (FILTER_ORDERS)
+
+
+#: The orders ``[evaluation] filter_order`` may take (first, last)
+FILTER_ORDERS = (1, 10)
 
 
 @dataclass(frozen=True)
@@ -245,10 +255,16 @@ class Scenario:
                            "input")
         targets = {c.target for c in self.connections}
         for inst in self.instances:
-            inputs = sorted(n for n, v in model_info(paths[inst.name])[2].items() if v.causality == "input")
-            if inputs and not any(f"{inst.name}.{n}" in targets for n in inputs):
+            variables = model_info(paths[inst.name])[2]
+            inputs = _acting_inputs(inst, variables)
+            loose = [n for n in inputs if f"{inst.name}.{n}" not in targets]
+            if inputs and len(loose) == len(inputs):
                 out.append(f"instance '{inst.name}': none of its inputs {inputs} is connected: they keep "
                            "their start values")
+            elif any(n.startswith("F_contact_") for n in loose):
+                n = _n_pantographs(inst, variables)
+                out.append(f"instance '{inst.name}': {[x for x in loose if x.startswith('F_contact_')]} of its "
+                           f"n_pantographs = {n} contact points not connected: those forces keep their start values")
         return out
 
     def couplings(self, paths: dict[str, Path]) -> list[Coupling]:
@@ -264,6 +280,28 @@ class Scenario:
                 note += f", then transformed to {c.factor:g} x + {c.offset:g}"
             out.append(Coupling(c.source, c.target, c.factor * f, c.factor * o + c.offset, note))
         return out
+
+
+def _n_pantographs(inst: Instance, variables: dict) -> int | None:
+    """The instance's n_pantographs (its scenario value, else the FMU's start value), if it
+    has that parameter."""
+    if "n_pantographs" not in variables:
+        return None
+    n = inst.parameters.get("n_pantographs", variables["n_pantographs"].start)
+    try:
+        return int(n)
+    except (TypeError, ValueError):
+        return None
+
+
+def _acting_inputs(inst: Instance, variables: dict) -> list[str]:
+    """The instance's inputs, sorted, less a catenary's contact forces beyond its
+    n_pantographs (they act nowhere)."""
+    inputs = sorted(n for n, v in variables.items() if v.causality == "input")
+    n = _n_pantographs(inst, variables)
+    if n is None:
+        return inputs
+    return [x for x in inputs if not (x.startswith("F_contact_") and x[10:].isdigit() and int(x[10:]) > n)]
 
 
 def _split(ref: str) -> tuple[str, str]:
@@ -368,7 +406,28 @@ def _check_evaluation(evaluation: Evaluation) -> Evaluation:
     if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
                                                    and evaluation.span_length > 0):
         raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")
+    if evaluation.filter not in FILTERS:
+        raise ScenarioError(f"[evaluation] filter must be one of {list(FILTERS)} (got {evaluation.filter!r})")
+    lo, hi = FILTER_ORDERS
+    order = evaluation.filter_order
+    if isinstance(order, bool) or not isinstance(order, int) or not lo <= order <= hi:
+        raise ScenarioError(f"[evaluation] filter_order must be an integer in [{lo}, {hi}] (got {order!r})")
     return evaluation
+
+
+def _lumped(table, where: str) -> dict | None:
+    """A role's ``[pantographs.lumped]`` table (m, c, k lists, head first; optional k_h),
+    checked by building its ``PantographParameters``; None when there is none."""
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where} must be a table of m, c, k (lists, head first) and k_h (got {table!r})")
+    _unknown(where, table, {"m", "c", "k", "k_h"})
+    try:
+        p = PantographParameters.from_dict(dict(table))
+    except InputError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    return {"m": list(p.m), "c": list(p.c), "k": list(p.k), "k_h": p.k_h}
 
 
 def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenario") -> Scenario:
@@ -404,10 +463,12 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
     conns = [_connection(c, where) for c in data.get("connections", [])]
     roles = []
     for i, raw in enumerate(data.get("pantographs", [])):
-        _unknown(f"{where} [[pantographs]] #{i + 1}", raw, {"name", "force", "position", "height", "uplift"})
+        _unknown(f"{where} [[pantographs]] #{i + 1}", raw, {"name", "force", "position", "height", "uplift",
+                                                             "lumped"})
         try:
             roles.append(PantographRole(str(raw["name"]), str(raw["force"]), str(raw["position"]),
-                                        str(raw.get("height", "")), str(raw.get("uplift", ""))))
+                                        str(raw.get("height", "")), str(raw.get("uplift", "")),
+                                        _lumped(raw.get("lumped"), f"{where} [pantographs.lumped] of '{raw['name']}'")))
         except KeyError as exc:
             raise ScenarioError(f"{where} [[pantographs]] #{i + 1} needs '{exc.args[0]}'") from None
     settings = _check_run(RunSettings(**run))

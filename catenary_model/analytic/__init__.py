@@ -2,8 +2,8 @@
 
 Parameters and the paper's relations (:mod:`.parameters`), the dispersion polynomial and its
 roots (:mod:`.dispersion`, Eqs. 8-11, 34), the moving-frame displacement and receptances
-(:mod:`.receptance`, Eqs. 12, 15-17), the steady contact forces of one or two pantographs
-and sigma (:mod:`.steady`, Eqs. 19-30, 45), the interference of two pantographs
+(:mod:`.receptance`, Eqs. 12, 15-17), the steady contact forces of N pantographs
+and sigma (:mod:`.steady`, Eqs. 19-30, 45), the interference of pantographs
 (:mod:`.interference`, Eqs. 46-52), the wavelength at v = 0 and the fit of mu
 (:mod:`.wavelength`, Eqs. 33-36) and the initial contact-wire height (:mod:`.profile`,
 Eqs. 26-27).
@@ -13,15 +13,16 @@ x = v t + L, point 2 trails at x = v t, a contact force F > 0 pushes the wire up
 """
 from .dispersion import Poles, asm1_poles, dispersion_coefficients, labelled_poles, poles
 from .interference import (approximate_trailing_force, dynamic_stiffness, interference_coefficient,
-                           interference_phases, optimal_separations, wave_receptance_k2)
+                           interference_forces, interference_matrix, interference_phases, optimal_separations,
+                           wave_receptance_k2)
 from .parameters import (SEED_ASM2, ASM1Parameters, ASM2Parameters, critical_speed, kmh_to_ms,
                          max_mean_contact_force, support_stiffness_from_vertical_stiffness,
                          vertical_stiffness)
 from .profile import (HeightProfile, ProfileError, harmonic_profile, parse_harmonic, parse_harmonics,
                       read_profile, write_profile)
 from .receptance import H11, H12, H21, displacement, receptances
-from .steady import (SteadyResult, contact_force_std, double_contact_forces, sigma_vs_speed,
-                     single_contact_force, steady_contact_forces)
+from .steady import (SteadyResult, contact_force_std, double_contact_forces, multiple_contact_forces,
+                     sigma_vs_speed, single_contact_force, steady_contact_forces)
 from .wavelength import fit_density, wavelength_v0
 
 __all__ = [
@@ -32,7 +33,8 @@ __all__ = [
     "displacement", "H11", "H12", "H21", "receptances",
     "ProfileError", "HeightProfile", "harmonic_profile", "parse_harmonic", "parse_harmonics",
     "read_profile", "write_profile",
-    "single_contact_force", "double_contact_forces", "contact_force_std", "SteadyResult",
+    "single_contact_force", "double_contact_forces", "multiple_contact_forces",
+    "interference_forces", "interference_matrix", "contact_force_std", "SteadyResult",
     "steady_contact_forces", "sigma_vs_speed",
     "dynamic_stiffness", "wave_receptance_k2", "interference_coefficient",
     "approximate_trailing_force", "optimal_separations", "interference_phases",

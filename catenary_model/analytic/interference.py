@@ -1,4 +1,5 @@
-"""Interference of two pantographs: optimal separations and phase budget (paper Eqs. 46-52).
+"""Interference of pantographs: for N, of each on each; for two, the optimal separations
+and the phase budget (paper Eqs. 46-52).
 
 With H12 = 0 and the strongly damped k3 wave dropped, the trailing pantograph's force is
 ``F2 ~ Kp Z (1 - C2 exp(i L (Omega/v + k2)))`` with ``Kp = -1/(Hp + H11)`` (Eqs. 43-44) and
@@ -9,9 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from pantograph_model.base import require_positive
-from .dispersion import StringParameters, dispersion_coefficients, labelled_poles
+from ..contacts import check_offsets
+from .dispersion import StringParameters, dispersion_coefficients, labelled_poles, poles
 from .receptance import H11 as _H11
-from .steady import Receptance
+from .receptance import residue_sum
+from .steady import Receptance, SteadyResult, contact_force_std
+from .steady import _receptance_values as receptance_values
 
 __all__ = [
     "dynamic_stiffness",
@@ -20,6 +24,8 @@ __all__ = [
     "approximate_trailing_force",
     "optimal_separations",
     "interference_phases",
+    "interference_forces",
+    "interference_matrix",
 ]
 
 
@@ -89,3 +95,41 @@ def interference_phases(omega: float, v: float, L, params: StringParameters, Hp:
         "interference_force_trailing": phi_F21,
         "eq52_mismatch": mismatch,
     }
+
+
+def interference_forces(F, omega, v, offsets, params: StringParameters, Hp) -> np.ndarray:
+    """I[i, j] = Kp_i H(d_i - d_j) F_j [N], shape (N, N, nh): the part of pantograph i's force
+    that pantograph j's wave makes (0 for i = j), with Kp_i = -1/(Hp_i + H11) (Eq. 44) and F
+    the coupled forces (N, nh). Row i of Eqs. 24-25 for N points reads
+    ``F_i = Kp_i Z_i + sum_j I[i, j]``: the single-operation force and the interferences."""
+    d = np.asarray(check_offsets(offsets), dtype=float)
+    F = np.asarray(F, dtype=complex)
+    omega = np.asarray(omega, dtype=float)
+    p = poles(omega, v, params)
+    h11 = residue_sum(p, 0.0)
+    kp = [-1.0 / (h + h11) for h in receptance_values(Hp, omega, d.size)]
+    out = np.zeros((d.size, d.size) + omega.shape, dtype=complex)
+    for i in range(d.size):
+        for j in range(d.size):
+            if i != j:
+                out[i, j] = kp[i] * residue_sum(p, d[i] - d[j]) * F[j]
+    return out
+
+
+def interference_matrix(result: SteadyResult, params: StringParameters, Hp) -> dict:
+    """The interference of each pantograph on each for a steady result: sigma [N] of the
+    force pantograph j's wave makes at pantograph i (``interference_forces``), and as a share
+    of pantograph i's single-operation sigma [%] (Eq. 45 on Kp_i Z_i)."""
+    I = interference_forces(result.F, result.omega, result.speed, result.offsets, params, Hp)
+    om, v = result.omega, result.speed
+    d = np.asarray(result.offsets)
+    p = poles(om, v, params)
+    h11 = residue_sum(p, 0.0)
+    single = np.array([-1.0 / (h + h11) * result.Z * np.exp(1j * om * di / v)
+                       for h, di in zip(receptance_values(Hp, om, d.size), d)])
+    s_single = contact_force_std(single, om, result.f_max_hz)
+    s_int = contact_force_std(I, om, result.f_max_hz)
+    return {"labels": list(result.labels), "offsets_m": [float(x) for x in d],
+            "sigma_single_N": s_single.tolist(), "sigma_coupled_N": result.sigma.tolist(),
+            "sigma_interference_N": s_int.tolist(),
+            "interference_pct_of_single": (100.0 * s_int / s_single[:, None]).tolist()}

@@ -11,10 +11,10 @@ import numpy as np
 from pantograph_model.base import ParameterError
 from .dispersion import Poles, StringParameters, poles
 
-__all__ = ["displacement", "H11", "H12", "H21", "receptances"]
+__all__ = ["residue_sum", "displacement", "H11", "H12", "H21", "receptances"]
 
 
-def _residue_sum(p: Poles, xi) -> np.ndarray:
+def residue_sum(p: Poles, xi) -> np.ndarray:
     """W(xi)/F by residues (Eq. 12), xi broadcast against the pole arrays' leading shape."""
     xi = np.asarray(xi, dtype=float)[..., None]
     kap = np.where(np.isfinite(p.kappa), p.kappa, 0.0)
@@ -43,12 +43,12 @@ def displacement(xi, omega, v, params: StringParameters) -> np.ndarray:
         Load frequency [rad/s] and speed [m/s], broadcast with ``xi``.
     """
     # roots once per (omega, v); xi broadcasts against their shape
-    return _residue_sum(poles(omega, v, params), xi)
+    return residue_sum(poles(omega, v, params), xi)
 
 
 def H11(omega, v, params: StringParameters) -> np.ndarray:
     """Direct receptance under the load, H11 = H22 = W(0)/F [m/N] (Eq. 17)."""
-    return _residue_sum(poles(omega, v, params), 0.0)
+    return residue_sum(poles(omega, v, params), 0.0)
 
 
 def _check_separation(L) -> np.ndarray:
@@ -63,14 +63,14 @@ def H12(omega, v, L, params: StringParameters) -> np.ndarray:
     """Displacement at the leading point 1 (xi = +L) per unit force at point 2 [m/N] (Eq. 15)."""
     L = _check_separation(L)
     omega, v, L = np.broadcast_arrays(np.asarray(omega, float), np.asarray(v, float), L)
-    return _residue_sum(poles(omega, v, params), L)
+    return residue_sum(poles(omega, v, params), L)
 
 
 def H21(omega, v, L, params: StringParameters) -> np.ndarray:
     """Displacement at the trailing point 2 (xi = -L) per unit force at point 1 [m/N] (Eq. 16)."""
     L = _check_separation(L)
     omega, v, L = np.broadcast_arrays(np.asarray(omega, float), np.asarray(v, float), L)
-    return _residue_sum(poles(omega, v, params), -L)
+    return residue_sum(poles(omega, v, params), -L)
 
 
 def receptances(omega, v, L, params: StringParameters):
@@ -78,4 +78,4 @@ def receptances(omega, v, L, params: StringParameters):
     L = _check_separation(L)
     omega, v, L = np.broadcast_arrays(np.asarray(omega, float), np.asarray(v, float), L)
     p = poles(omega, v, params)
-    return _residue_sum(p, 0.0), _residue_sum(p, L), _residue_sum(p, -L)
+    return residue_sum(p, 0.0), residue_sum(p, L), residue_sum(p, -L)

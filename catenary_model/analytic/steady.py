@@ -1,8 +1,10 @@
-"""Steady coupled contact forces of one or two pantographs on a string (paper Eqs. 19-30, 45).
+"""Steady coupled contact forces of N pantographs on a string (paper Eqs. 19-30, 45).
 
 The pantograph enters only through its receptance ``Hp(Omega)`` (Eq. 18), a callable taking
 an array of angular frequencies [rad/s] and returning complex values [m/N]; any pantograph
-model can be used. Point 1 (leading) runs at ``x = v t + L``, point 2 (trailing) at ``x = v t``.
+model can be used, and each pantograph may have its own. Pantograph i runs at
+``x = v t + d_i`` (:mod:`catenary_model.contacts`: d_1 > ... > d_N = 0, point 1 leading); two
+pantographs are the paper's case, point 1 at ``x = v t + L`` and point 2 at ``x = v t``.
 """
 from __future__ import annotations
 
@@ -12,18 +14,23 @@ from typing import Callable
 import numpy as np
 
 from pantograph_model.base import ParameterError, require_positive
-from .dispersion import StringParameters
+
+from ..contacts import check_offsets
+from .dispersion import StringParameters, poles
 from .profile import HeightProfile
 from .receptance import H11 as _H11
-from .receptance import receptances
+from .receptance import receptances, residue_sum
 
 __all__ = [
     "single_contact_force",
     "double_contact_forces",
+    "multiple_contact_forces",
     "contact_force_std",
     "SteadyResult",
     "steady_contact_forces",
     "sigma_vs_speed",
+    "arrangement",
+    "pantograph_labels",
 ]
 
 Receptance = Callable[[np.ndarray], np.ndarray]
@@ -38,12 +45,58 @@ def single_contact_force(Z, omega, v, params: StringParameters, Hp: Receptance) 
     return -np.asarray(Z) / (Hp(omega) + _H11(omega, v, params))
 
 
-def double_contact_forces(Z, omega, v, L, params: StringParameters, Hp: Receptance):
+def _receptance_values(Hp, omega, n: int) -> list:
+    """Each pantograph's receptance at ``omega``: ``Hp`` is one callable for all or a
+    sequence of ``n``."""
+    if callable(Hp):
+        h = Hp(omega)
+        return [h] * n
+    Hp = list(Hp)
+    if len(Hp) != n:
+        raise ParameterError(f"parameter 'Hp' must be one receptance or one per pantograph ({n}) "
+                             f"(got {len(Hp)})")
+    return [h(omega) for h in Hp]
+
+
+def multiple_contact_forces(Z, omega, v, offsets, params: StringParameters, Hp) -> np.ndarray:
+    """Contact-force amplitudes of N pantographs [N], shape (N, ...), row i for pantograph i
+    at ``x = v t + d_i`` (Eqs. 24-25 and 30 for N points).
+
+    Solves, per harmonic, ``sum_j (-Hp_i delta_ij - H(d_i - d_j)) F_j = Z exp(i Omega d_i / v)``
+    where ``H(xi)`` is the moving-frame displacement at ``xi`` from a unit load (Eq. 12:
+    H(0) = H11, H(+L) = H12, H(-L) = H21) and ``Z`` the height amplitude at the trailing
+    pantograph (d_N = 0). ``Hp`` is one receptance or one per pantograph.
+    """
+    d = np.asarray(check_offsets(offsets), dtype=float)
+    n = d.size
+    omega = np.asarray(omega, dtype=float)
+    v = np.asarray(v, dtype=float)
+    omega, v = np.broadcast_arrays(omega, v)
+    p = poles(omega, v, params)
+    hp = _receptance_values(Hp, omega, n)
+    H = {}
+    A = np.empty(omega.shape + (n, n), dtype=complex)
+    for i in range(n):
+        for j in range(n):
+            xi = d[i] - d[j]
+            if xi not in H:
+                H[xi] = residue_sum(p, xi)
+            A[..., i, j] = -H[xi] - (hp[i] if i == j else 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vs = np.where(v > 0, v, 1.0)
+        phase = np.where(v[..., None] > 0, np.exp(1j * omega[..., None] * d / vs[..., None]), 1.0)
+    rhs = np.asarray(Z, dtype=complex)[..., None] * phase
+    F = np.linalg.solve(A, rhs[..., None])[..., 0]
+    return np.moveaxis(F, -1, 0)
+
+
+def double_contact_forces(Z, omega, v, L, params: StringParameters, Hp):
     """Contact-force amplitudes (F1 leading, F2 trailing) of two pantographs [N] (Eqs. 24-25, 30).
 
-    Solves, per harmonic,
+    Solves, per harmonic and in closed form (Cramer's rule, broadcast over ``L`` too),
     ``[[-Hp-H11, -H12], [-H21, -Hp-H22]] [F1, F2] = [Z exp(i Omega L / v), Z]``
-    where ``Z`` is the height amplitude at the trailing pantograph.
+    where ``Z`` is the height amplitude at the trailing pantograph: the case N = 2 of
+    :func:`multiple_contact_forces`.
     """
     omega = np.asarray(omega, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -73,23 +126,25 @@ def contact_force_std(F, omega, f_max_hz: float = 20.0) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SteadyResult:
-    """Steady contact forces of one or two pantographs for a periodic height profile.
+    """Steady contact forces of N pantographs for a periodic height profile.
 
     Attributes
     ----------
     speed : float
         Train speed [m/s].
     separation : float or None
-        L [m] for two pantographs, None for one.
+        L [m] for two pantographs, None otherwise.
     n, omega, Z : ndarray, shape (nh,)
         Harmonic numbers, their frequencies Omega_n = k_n v [rad/s] (Eq. 29) and height
         coefficients at the trailing (or only) pantograph [m].
     F : ndarray, shape (n_pantographs, nh)
-        Contact-force amplitudes [N]; row 0 is the single (or leading) pantograph.
+        Contact-force amplitudes [N]; row i is pantograph i + 1 (row 0 the single or leading one).
     mean_force : float
         F_m [N], which does not change any harmonic.
     f_max_hz : float
         Frequency limit of the harmonics kept [Hz].
+    offsets : tuple of float
+        Each pantograph's distance ahead of the trailing one [m] (:mod:`catenary_model.contacts`).
     """
 
     speed: float
@@ -101,6 +156,7 @@ class SteadyResult:
     mean_force: float
     f_max_hz: float
     labels: tuple[str, ...] = field(default=("single",))
+    offsets: tuple[float, ...] = (0.0,)
 
     @property
     def sigma(self) -> np.ndarray:
@@ -124,9 +180,47 @@ class SteadyResult:
         return out
 
 
+def arrangement(separation: float | None = None, offsets=None) -> tuple[float, ...]:
+    """The pantographs' offsets ahead of the trailing one [m]: ``offsets`` if given, (L, 0)
+    for a ``separation`` L > 0, else one pantograph (0,)."""
+    if offsets is not None:
+        d = check_offsets(offsets)
+        if separation is not None and (len(d) != 2 or d[0] != separation):
+            raise ParameterError(f"give either 'separation' or 'offsets', not both (got {separation:g} and "
+                                 f"{list(d)})")
+        return d
+    if separation is not None:
+        return (require_positive("separation", separation), 0.0)
+    return (0.0,)
+
+
+def pantograph_labels(n: int) -> tuple[str, ...]:
+    """The names of N pantographs' rows: 'single'; 'leading', 'trailing'; 'pantograph i'."""
+    if n == 1:
+        return ("single",)
+    if n == 2:
+        return ("leading", "trailing")
+    return tuple(f"pantograph {i + 1}" for i in range(n))
+
+
+def _forces(Z, omega, v, d: tuple, params, Hp) -> np.ndarray:
+    """(N, ...) contact-force amplitudes for the offsets ``d``."""
+    if len(d) == 1:
+        hp = Hp if callable(Hp) else _single(Hp)
+        return single_contact_force(Z, omega, v, params, hp)[None]
+    return multiple_contact_forces(Z, omega, v, d, params, Hp)
+
+
+def _single(Hp):
+    Hp = list(Hp)
+    if len(Hp) != 1:
+        raise ParameterError(f"parameter 'Hp' must be one receptance or one per pantograph (1) (got {len(Hp)})")
+    return Hp[0]
+
+
 def steady_contact_forces(profile: HeightProfile, speed: float, params: StringParameters,
-                          Hp: Receptance, separation: float | None = None,
-                          mean_force: float = 0.0, f_max_hz: float = 20.0) -> SteadyResult:
+                          Hp, separation: float | None = None,
+                          mean_force: float = 0.0, f_max_hz: float = 20.0, offsets=None) -> SteadyResult:
     """Steady contact forces for a periodic initial height z0(x) (Eqs. 26-30).
 
     Parameters
@@ -135,13 +229,16 @@ def steady_contact_forces(profile: HeightProfile, speed: float, params: StringPa
         z0 over one span; its harmonics n = 1.. with Omega_n < 2 pi f_max are used.
     speed : float
         v [m/s], > 0.
+    Hp : callable or sequence of callables
+        The pantographs' receptance, or each pantograph's.
     separation : float or None
-        L [m] > 0 for two pantographs; None for one.
+        L [m] > 0 for two pantographs; None for one (or ``offsets``).
+    offsets : sequence of float or None
+        N pantographs' distances ahead of the trailing one [m], decreasing, the last 0.
     """
     v = require_positive("speed", speed)
     require_positive("f_max_hz", f_max_hz)
-    if separation is not None:
-        require_positive("separation", separation)
+    d = arrangement(separation, offsets)
     N = profile.z.size
     n_all, kn_all, Z_all = profile.harmonics()
     omega_all = kn_all * v
@@ -158,19 +255,14 @@ def steady_contact_forces(profile: HeightProfile, speed: float, params: StringPa
             f"{int(2 * f_max_hz * profile.span_length / v) + 3} samples per span"
         )
     n, omega, Z = n_all[keep], omega_all[keep], Z_all[keep]
-    if separation is None:
-        F = single_contact_force(Z, omega, v, params, Hp)[None, :]
-        labels = ("single",)
-    else:
-        F1, F2 = double_contact_forces(Z, omega, v, separation, params, Hp)
-        F = np.vstack([F1, F2])
-        labels = ("leading", "trailing")
-    return SteadyResult(speed=v, separation=separation, n=n, omega=omega, Z=Z, F=F,
-                        mean_force=float(mean_force), f_max_hz=float(f_max_hz), labels=labels)
+    F = _forces(Z, omega, v, d, params, Hp)
+    return SteadyResult(speed=v, separation=d[0] if len(d) == 2 else None, n=n, omega=omega, Z=Z, F=F,
+                        mean_force=float(mean_force), f_max_hz=float(f_max_hz), labels=pantograph_labels(len(d)),
+                        offsets=d)
 
 
-def sigma_vs_speed(profile: HeightProfile, speeds, params: StringParameters, Hp: Receptance,
-                   separation: float | None = None, f_max_hz: float = 20.0) -> np.ndarray:
+def sigma_vs_speed(profile: HeightProfile, speeds, params: StringParameters, Hp,
+                   separation: float | None = None, f_max_hz: float = 20.0, offsets=None) -> np.ndarray:
     """sigma of each pantograph for an array of speeds [m/s], in one vectorised evaluation.
 
     Returns an array of shape (n_pantographs, n_speeds) [N].
@@ -180,8 +272,7 @@ def sigma_vs_speed(profile: HeightProfile, speeds, params: StringParameters, Hp:
         bad = speeds[~np.isfinite(speeds) | (speeds <= 0)][0]
         raise ParameterError(f"parameter 'speed' must be > 0 m/s (got {bad:g})")
     require_positive("f_max_hz", f_max_hz)
-    if separation is not None:
-        require_positive("separation", separation)
+    d = arrangement(separation, offsets)
     n, kn, Z = profile.harmonics()
     if kn[-1] * speeds.max() < 2.0 * np.pi * f_max_hz:
         raise ParameterError(
@@ -196,9 +287,5 @@ def sigma_vs_speed(profile: HeightProfile, speeds, params: StringParameters, Hp:
     om = np.where(keep, omega, omega[:, :1])  # unused entries: a kept frequency, masked out below
     Zb = np.broadcast_to(Z, om.shape)
     v = speeds[:, None]
-    if separation is None:
-        F = single_contact_force(Zb, om, v, params, Hp)[None]
-    else:
-        F = np.stack(double_contact_forces(Zb, om, v, separation, params, Hp))
-    F = np.where(keep, F, 0.0)
+    F = np.where(keep, _forces(Zb, om, v, d, params, Hp), 0.0)
     return np.sqrt(0.5 * np.sum(np.abs(F) ** 2, axis=-1))

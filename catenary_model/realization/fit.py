@@ -113,7 +113,7 @@ def _fit_cached(param_tuple, v, L, which, tol):
         Hf = model(2j * np.pi * fc) * np.exp(-2j * np.pi * fc * tau)
         return _errors(Hf, Hc, h11c)
 
-    tau = 0.0
+    tau = tau_hf = 0.0
     if which != "11" and L > 0:
         # The waves between the pantographs travel for about the group delay at the top of the
         # band; a delay a little below the smallest group delay leaves R a smooth phase. The
@@ -133,6 +133,33 @@ def _fit_cached(param_tuple, v, L, which, tol):
                                   options={"xatol": 0.01 * tau_hf})
             if res.fun < trial(0.0):
                 tau = float(res.x)
+    best = _ladder(f, H, h11, tau, tol, evaluate)
+    if best[2][0] > tol and which != "11" and L > 0 and tau_hf >= _MIN_DELAY / 0.3:
+        # Far apart, the coupling is a long, little-damped delay line whose check error is
+        # sharply minimal at a delay a few percent under tau_hf, with other local minima: a
+        # scan of the delay from the top, then the ladder again with the best one.
+        scan = []
+        for frac in _DELAY_SCAN:
+            t = frac * tau_hf
+            err = evaluate(_fit_once(f, H, h11, 20, t, 8), t)[0]
+            scan.append((err, t))
+            if err <= tol:
+                break
+        t = min(scan)[1]
+        other = _ladder(f, H, h11, t, tol, evaluate)
+        if other[2][0] < best[2][0]:
+            best = other
+    model, tau, (err, mag, ph) = best
+    return ReceptanceFit(which, model, float(tau), err, mag, ph)
+
+
+#: The delays the fall-back scan tries, as fractions of the smallest group delay (from the top).
+_DELAY_SCAN = (0.99, 0.97, 0.95, 0.92, 0.88, 0.84, 0.78, 0.7, 0.6, 0.5, 0.4, 0.3)
+
+
+def _ladder(f, H, h11, tau, tol, evaluate):
+    """The best fit with delay ``tau`` as the number of pole pairs grows (12 ... 40) until
+    the check error is under ``tol``: (model, tau, errors)."""
     best = None
     for n_pairs in (12, 16, 24, 32, 40):
         model = _fit_once(f, H, h11, n_pairs, tau, 12)
@@ -141,8 +168,7 @@ def _fit_cached(param_tuple, v, L, which, tol):
             best = (model, tau, errs)
         if errs[0] <= tol:
             break
-    model, tau, (err, mag, ph) = best
-    return ReceptanceFit(which, model, float(tau), err, mag, ph)
+    return best
 
 
 def fit_receptance(params: ASM2Parameters, v: float, which: str = "11", L: float = 0.0,

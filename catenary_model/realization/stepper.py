@@ -15,9 +15,13 @@ from pantograph_model.parameters import MAX_STATIC_UPLIFT
 from pantograph_model.stepping import TimeStepper
 
 from ..analytic.parameters import ASM2Parameters
+from ..contacts import check_offsets
 from .fit import fit_receptance
 
-__all__ = ["ASM2Realization"]
+__all__ = ["ASM2Realization", "FIT_REFUSAL"]
+
+#: A fitted receptance more than this many times ``tol`` off the closed form is refused.
+FIT_REFUSAL = 10.0
 
 
 def _phi1(x):
@@ -98,25 +102,31 @@ def _input_weights(a, h, theta, hold):
 
 
 class ASM2Realization(TimeStepper):
-    """ASM2 string under one or two moving contact forces, stepped in time.
+    """ASM2 string under N moving contact forces, stepped in time.
 
-    Inputs are the contact forces [N] of pantograph 1 (and 2); outputs the wire
-    displacements [m] under them; point 1 leads at x = v t + L, point 2 trails at x = v t.
-    The state starts at the steady deflection under ``mean_forces``.
+    Inputs are the contact forces [N] of pantographs 1..N; outputs the wire displacements [m]
+    under them; pantograph i runs at x = v t + d_i (:mod:`catenary_model.contacts`: point 1
+    leads, point N trails at x = v t; two pantographs: d = (L, 0)). Every pair of points is
+    coupled by the fitted receptance H(d_i - d_j) (H12 ahead of a load, H21 behind it). The
+    state starts at the steady deflection under ``mean_forces``.
 
     Parameters
     ----------
     params : ASM2Parameters
     v : float
         Speed [m/s], 0 <= v < v_c.
-    n_pantographs : {1, 2}
+    n_pantographs : int
+        N when ``offsets`` is not given: 1, or 2 with ``separation``.
     separation : float
         L [m] > 0 for two pantographs.
+    offsets : sequence of float or None
+        The N pantographs' distances ahead of the trailing one [m], decreasing, the last 0.
     h : float or None
         Step [s]; the discretisation is exact for it (a different step size is refused).
         None: taken from the first step.
     mean_forces : sequence of float
-        Contact forces the string is in steady equilibrium with at the start [N].
+        Contact forces the string is in steady equilibrium with at the start [N]: one for
+        all, or one per pantograph.
     hold : {"zoh", "foh"}
     tol : float
         Target relative error of the fitted receptances over 0.5-20 Hz.
@@ -127,25 +137,40 @@ class ASM2Realization(TimeStepper):
 
     def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
                  separation: float = 0.0, h: float | None = None, mean_forces=(0.0, 0.0),
-                 hold: str = "zoh", tol: float = 1e-3) -> None:
-        if n_pantographs not in (1, 2):
-            raise ParameterError(f"parameter 'n_pantographs' must be 1 or 2 (got {n_pantographs})")
-        self.input_names = tuple(f"F_contact_{i + 1}" for i in range(n_pantographs))
-        self.output_names = tuple(f"w_{i + 1}" for i in range(n_pantographs))
+                 hold: str = "zoh", tol: float = 1e-3, offsets=None) -> None:
+        if offsets is None:
+            if n_pantographs not in (1, 2):
+                raise ParameterError(f"parameter 'n_pantographs' must be 1 or 2 without 'offsets' "
+                                     f"(got {n_pantographs})")
+            if n_pantographs == 2:
+                require_positive("L", separation)
+            offsets = (float(separation), 0.0) if n_pantographs == 2 else (0.0,)
+        d = check_offsets(offsets)
+        n = len(d)
+        self.input_names = tuple(f"F_contact_{i + 1}" for i in range(n))
+        self.output_names = tuple(f"w_{i + 1}" for i in range(n))
         super().__init__(hold=hold)
         if h is not None:
             require_positive("h", h)
-        if n_pantographs == 2:
-            require_positive("L", separation)
-        self.params, self.v, self.n = params, float(v), n_pantographs
-        self.separation = float(separation) if n_pantographs == 2 else 0.0
+        self.params, self.v, self.n, self.offsets = params, float(v), n, d
+        self.separation = d[0] if n == 2 else 0.0
         f11 = fit_receptance(params, v, "11", tol=tol)
-        blocks = [(f11, 0, 0)]
-        if n_pantographs == 2:
-            f12 = fit_receptance(params, v, "12", separation, tol=tol)
-            f21 = fit_receptance(params, v, "21", separation, tol=tol)
-            blocks += [(f12, 1, 0), (f21, 0, 1), (f11, 1, 1)]
-        self.fits = {"11": f11} if n_pantographs == 1 else {"11": f11, "12": f12, "21": f21}
+        self.fits = {"11": f11}
+        blocks = []
+        for i_out in range(n):  # row by row: the block order of the states
+            for i_in in range(n):
+                xi = d[i_out] - d[i_in]
+                if xi == 0.0:
+                    blocks.append((f11, i_in, i_out))
+                    continue
+                fit = fit_receptance(params, v, "12" if xi > 0 else "21", abs(xi), tol=tol)
+                if fit.max_error > FIT_REFUSAL * tol:
+                    raise ParameterError(
+                        f"the receptance between contact points {i_out + 1} and {i_in + 1} ({abs(xi):g} m apart) "
+                        f"could not be fitted at {v:g} m/s: error {fit.max_error:.2g} with 40 pole pairs "
+                        f"(parameter 'fit_tolerance' {tol:g}; valid: errors up to {FIT_REFUSAL:g} times it)")
+                self.fits[f"{i_out + 1}{i_in + 1}"] = fit
+                blocks.append((fit, i_in, i_out))
         a, c, inp, out, tau = [], [], [], [], []
         for fit, i_in, i_out in blocks:
             m = fit.model
@@ -159,7 +184,11 @@ class ASM2Realization(TimeStepper):
         self._inp = np.concatenate(inp)
         self._out = np.concatenate(out)
         self._tau = np.concatenate(tau)
-        Fm = np.zeros(self.n) + np.asarray(mean_forces, dtype=float)[: self.n]
+        mf = np.atleast_1d(np.asarray(mean_forces, dtype=float))
+        if mf.size < self.n and np.ptp(mf) > 0:
+            raise ParameterError(f"parameter 'mean_forces' must give one force for all pantographs or one for "
+                                 f"each of the {self.n} (got {mf.size})")
+        Fm = np.zeros(self.n) + (mf[: self.n] if mf.size >= self.n else mf[0])
         for F in Fm:  # the pantographs' mean forces: the pantographs' own range
             require_in_range("F_mean", F, 0.0, MAX_STATIC_UPLIFT, "N")
         self._Fm = Fm
@@ -277,7 +306,7 @@ class ASM2Realization(TimeStepper):
         if abs(h - self.h) > 1e-9 * self.h:
             if self._dl.size:
                 raise ParameterError(
-                    f"the ASM2 realisation with delayed responses (two pantographs) was set up for steps of "
+                    f"the ASM2 realisation with delayed responses (several pantographs) was set up for steps of "
                     f"{self.h:g} s (got {h:g} s): its delay lines hold the inputs of equal steps, so the step "
                     f"cannot change")
             self.h = h
@@ -302,5 +331,6 @@ class ASM2Realization(TimeStepper):
         return y
 
     def frequency_response(self, omega):
-        """The realised continuous-time receptances at omega [rad/s]: dict of '11', '12', '21'."""
+        """The realised continuous-time receptances at omega [rad/s]: '11' (every point under
+        its own load) and 'ij' (at point i from the load at point j, i != j)."""
         return {k: f(omega) for k, f in self.fits.items()}

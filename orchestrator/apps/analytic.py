@@ -121,16 +121,43 @@ def _pantograph(a) -> pm.LumpedPantograph:
     return pm.LumpedPantograph(params)
 
 
+#: The most pantographs ``analytic steady`` takes (its work grows with N^2 receptances).
+MAX_PANTOGRAPHS = 64
+
+
+def _offsets(a) -> tuple[float, ...]:
+    """The pantographs' offsets from --pantographs, --separation-m and --offsets."""
+    n = a.pantographs
+    if n is not None and not 1 <= n <= MAX_PANTOGRAPHS:
+        raise cm.ParameterError(f"--pantographs must be in [1, {MAX_PANTOGRAPHS}] (got {n})")
+    if a.offsets is not None:
+        if a.separation_m is not None:
+            raise cm.ParameterError("give either --offsets or --separation-m, not both")
+        if n is not None and len(a.offsets) != n:
+            raise cm.ParameterError(f"--offsets must give {n} distances for --pantographs {n}, the last 0 "
+                                    f"(got {len(a.offsets)})")
+        try:
+            return cm.check_offsets(a.offsets)
+        except cm.ParameterError as exc:
+            raise cm.ParameterError(str(exc).replace("parameter 'offsets'", "--offsets")) from None
+    n = 1 if n is None else n
+    if n == 1:
+        if a.separation_m is not None:
+            raise cm.ParameterError("--separation-m needs --pantographs 2 or more")
+        return (0.0,)
+    if a.separation_m is None:
+        raise cm.ParameterError(f"--separation-m or --offsets is required with --pantographs {n} (valid: > 0 m)")
+    if not np.isfinite(a.separation_m) or a.separation_m <= 0:
+        raise cm.ParameterError(f"--separation-m must be > 0 m for {n} pantographs (got {a.separation_m:g})")
+    return cm.contact_offsets(n, a.separation_m)
+
+
 def cmd_steady(a) -> int:
     params = _string_params(a)
     v = _speed(a)
     if v <= 0:
         raise cm.ParameterError(f"--speed-kmh must be > 0 km/h for a steady run (got {a.speed_kmh:g})")
-    if a.pantographs == 2:
-        if a.separation_m is None:
-            raise cm.ParameterError("--separation-m is required with --pantographs 2 (valid: > 0 m)")
-        if not np.isfinite(a.separation_m) or a.separation_m <= 0:
-            raise cm.ParameterError(f"--separation-m must be > 0 m for two pantographs (got {a.separation_m:g})")
+    offsets = _offsets(a)
     if not np.isfinite(a.fmax_hz) or a.fmax_hz <= 0 or a.fmax_hz > MAX_FREQ_HZ:
         raise cm.ParameterError(f"--fmax-hz must be in (0, {MAX_FREQ_HZ:g}] Hz (got {a.fmax_hz:g})")
     if a.mean_force is not None and not 0 <= a.mean_force <= MAX_STATIC_UPLIFT:
@@ -138,14 +165,14 @@ def cmd_steady(a) -> int:
     profile = _profile(a)
     Hp = _pantograph(a)
     Fm = float(cm.max_mean_contact_force(a.speed_kmh)) if a.mean_force is None else a.mean_force
-    res = cm.steady_contact_forces(profile, v, params, Hp,
-                                   separation=a.separation_m if a.pantographs == 2 else None,
-                                   mean_force=Fm, f_max_hz=a.fmax_hz)
+    res = cm.steady_contact_forces(profile, v, params, Hp, offsets=offsets, mean_force=Fm, f_max_hz=a.fmax_hz)
+    n = len(offsets)
     out = {
-        "speed_kmh": a.speed_kmh, "pantographs": a.pantographs,
-        "separation_m": a.separation_m if a.pantographs == 2 else None,
+        "speed_kmh": a.speed_kmh, "pantographs": n,
+        "separation_m": res.separation, "offsets_m": list(offsets),
         "mean_force_N": Fm, "f_max_hz": a.fmax_hz, "span_length_m": profile.span_length,
         "parameters": params.to_dict(), "pantograph": Hp.params.to_dict(),
+        "sigma_definition": "ideal low-pass: the harmonics below f_max (Eq. 45)",
         "statistics": res.statistics(),
         "harmonics": [
             {"n": int(n), "f_hz": float(w / (2 * np.pi)), "Z_m": cx(z),
@@ -153,6 +180,8 @@ def cmd_steady(a) -> int:
             for j, (n, w, z) in enumerate(zip(res.n, res.omega, res.Z))
         ],
     }
+    if n > 1:
+        out["interference"] = cm.interference_matrix(res, params, Hp)
     if not np.all(np.isfinite(res.F)):
         raise cm.ParameterError("the contact forces are not finite: the inputs are out of the "
                                 "model's numerical range")
@@ -161,14 +190,29 @@ def cmd_steady(a) -> int:
     if a.json:
         print(json.dumps(out, allow_nan=False))
     else:
-        print(f"steady contact force, {a.pantographs} pantograph(s), {a.speed_kmh:g} km/h, "
-              f"F_m = {Fm:.1f} N, {len(res.n)} harmonics below {a.fmax_hz:g} Hz")
+        where = "" if n == 1 else " at " + ", ".join(f"{d:g}" for d in offsets) + " m ahead of the trailing one"
+        print(f"steady contact force, {n} pantograph(s){where}, {a.speed_kmh:g} km/h, "
+              f"F_m = {Fm:.1f} N, {len(res.n)} harmonics below {a.fmax_hz:g} Hz (sigma: ideal low-pass)")
         for s in out["statistics"]:
-            print(f"  {s['pantograph']:>8}: sigma = {s['std']:.3f} N, mean+3sigma = {s['stat_max']:.1f} N, "
+            print(f"  {s['pantograph']:>12}: sigma = {s['std']:.3f} N, mean+3sigma = {s['stat_max']:.1f} N, "
                   f"mean-3sigma = {s['stat_min']:.1f} N")
+        if n > 1:
+            _print_interference(out["interference"])
         if a.out:
             print(f"  wrote {', '.join(out['files'])} to {a.out}")
     return 0
+
+
+def _print_interference(m: dict) -> None:
+    """The interference table: sigma of the force each pantograph's wave makes at each other."""
+    labels = m["labels"]
+    print("  interference: sigma [N] of the force at the row's pantograph from the column's wave "
+          "(% of the row's single-operation sigma)")
+    print("  " + " " * 14 + "".join(f"{lab:>20}" for lab in labels))
+    for lab, row, pct in zip(labels, m["sigma_interference_N"], m["interference_pct_of_single"]):
+        cells = "".join(f"{'-':>20}" if p == 0 else f"{s:>11.2f} ({p:5.1f} %)" for s, p in zip(row, pct))
+        print(f"  {lab:>12}: {cells}")
+    print("  single operation: " + ", ".join(f"{s:.2f}" for s in m["sigma_single_N"]) + " N")
 
 
 def _write_steady_outputs(out: Path, res, profile, summary) -> list[str]:
@@ -177,7 +221,7 @@ def _write_steady_outputs(out: Path, res, profile, summary) -> list[str]:
     x = np.linspace(0.0, 2 * profile.span_length, 2001)
     t = x / res.speed
     F = res.time_history(t)
-    header = "x_m," + ",".join(f"F_{lab}_N" for lab in res.labels)
+    header = "x_m," + ",".join(f"F_{lab.replace(' ', '_')}_N" for lab in res.labels)
     np.savetxt(out / "contact_force.csv", np.column_stack([x, F.T]), delimiter=",",
                header=header, comments="", fmt="%.9g")
     fig, ax = plt.subplots(2, 1, figsize=(7, 5.5), layout="constrained", sharex=True)

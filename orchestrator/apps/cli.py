@@ -5,6 +5,7 @@ The parser and the dispatch to the applications:
     pcosim demo [--out DIR]                    the main job: the ASM2 single-pantograph scenario
     pcosim build [--force] [--dir DIR]         build the FMUs (only those whose sources changed)
     pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario (or an .ssp archive)
+    pcosim check RUN_DIR                       a finished ASM2 run against the closed form
     pcosim export SCENARIO.toml --out X.ssp    the scenario as an SSP 1.0 archive with its FMUs
     pcosim study STUDY.toml --out DIR          a sweep or Monte Carlo study (local processes or Dask)
     pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
@@ -105,6 +106,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.set_defaults(func=_app("cosim", "cmd_run"))
 
+    chk = sub.add_parser("check", help="a finished ASM2 run against the closed form: each contact-force "
+                                       "harmonic, sigma both ways, the start-up ring")
+    chk.add_argument("run_dir", metavar="RUN_DIR", help="the output folder of a run (holding summary.json)")
+    chk.add_argument("--json", action="store_true", help="print the summary's closed_form block as JSON")
+    chk.set_defaults(func=_app("check", "cmd_check"))
+
     exp = sub.add_parser("export", help="write a scenario as an SSP 1.0 archive with its FMUs, for other masters")
     exp.add_argument("scenario", help="scenario file (TOML) or SSP archive")
     exp.add_argument("--out", required=True, help="the .ssp file to write")
@@ -131,15 +138,20 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--json", action="store_true", help="print one JSON object")
     rec.set_defaults(func=_app("analytic", "cmd_receptance"))
 
-    st = asub.add_parser("steady", help="steady contact forces and sigma of one or two pantographs")
+    st = asub.add_parser("steady", help="steady contact forces and sigma of N pantographs, and their interference")
     st.add_argument("--speed-kmh", type=float, required=True, help="v [km/h], > 0")
     st.add_argument("--profile", help="initial contact-wire height over one span (x [m], z [m] columns)")
     st.add_argument("--harmonic", type=_app("analytic", "harmonic_argument"), action="append",
                     metavar="N:AMP_MM[:PHASE_DEG]", help="a harmonic of the height instead of a file (repeatable)")
     st.add_argument("--span-m", type=float, default=None,
                     help=f"span length [m] (default: from the profile file, or {DEFAULT_SPAN_LENGTH:g} with --harmonic)")
-    st.add_argument("--pantographs", type=int, choices=(1, 2), default=1)
-    st.add_argument("--separation-m", type=float, default=None, help="L [m] > 0 between the pantographs")
+    st.add_argument("--pantographs", type=int, default=None, metavar="N",
+                    help="number of pantographs, >= 1 (default: 1, or as many as --offsets gives)")
+    st.add_argument("--separation-m", type=float, default=None,
+                    help="L [m] > 0 between neighbouring pantographs, equally spaced (without --offsets)")
+    st.add_argument("--offsets", type=float, nargs="+", default=None, metavar="D",
+                    help="each pantograph's distance ahead of the trailing one [m], pantograph 1 (leading) "
+                         "first, decreasing, the last 0, e.g. --offsets 400 200 0")
     st.add_argument("--mean-force", type=float, default=None,
                     help="F_m [N] (default: 0.00097 v^2 + 70, Eq. 41); does not change sigma")
     st.add_argument("--fmax-hz", type=float, default=20.0, help="harmonics kept, Omega_n < 2 pi fmax (default 20)")

@@ -5,8 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 import catenary_model as cm
+from catenary_model.contacts import contact_offsets
 from pantograph_model import LumpedPantograph, PantographParameters
+from pantograph_model.base import InputError
 
+from ..build import resolve_fmus
+from ..closed_form import NotApplicable, closed_form_model
 from ..stats import harmonics_of_record
 
 __all__ = ["scenario_profile", "compare", "closed_form_sigma", "closed_form_columns"]
@@ -22,15 +26,17 @@ def scenario_profile(sc) -> cm.HeightProfile:
 
 
 def compare(result, pantograph=None, t_start=None):
-    """Per pantograph: (n, cosim harmonics, closed-form harmonics, sigma cosim, sigma closed form)."""
+    """Per pantograph (the scenario's roles in the order of its contact points, all with the
+    receptance of ``pantograph``, default the seed 3-mass one; the seed string): (n, cosim
+    harmonics, closed-form harmonics, sigma cosim, sigma closed form, the record's mean)."""
     sc = result.scenario
     prof = scenario_profile(sc)
     cat = sc.instance("catenary").parameters
     v = cat["speed"]
-    two = cat.get("n_pantographs", 1) == 2
+    offsets = contact_offsets(cat.get("n_pantographs", 1), float(cat.get("L", 200.0)), str(cat.get("offsets", "")))
     names = [r.name for r in sc.pantographs]
     Hp = LumpedPantograph(pantograph or PantographParameters())
-    ref = cm.steady_contact_forces(prof, v, cm.SEED_ASM2, Hp, separation=cat["L"] if two else None)
+    ref = cm.steady_contact_forces(prof, v, cm.SEED_ASM2, Hp, offsets=offsets)
     t0 = sc.evaluation.start if t_start is None else t_start
     sel = result.time >= t0
     out = {}
@@ -44,44 +50,20 @@ def compare(result, pantograph=None, t_start=None):
     return out, names
 
 
-_PANTOGRAPH_FMUS = {"Pantograph3Mass": 3, "Pantograph2Mass": 2}
-
-
-def closed_form_sigma(sc) -> dict:
-    """{pantograph: sigma [N]} of the closed form (Eq. 45) for a scenario of the
-    ``CatenaryASM2`` FMU with ``z0_harmonics`` and pcosim's lumped pantographs, with the
-    scenario's string, speed and pantograph parameters; {} for any other scenario."""
+def closed_form_sigma(sc, build_dir=None) -> dict:
+    """{pantograph: sigma [N]} of the closed form (Eq. 45, the harmonics below the evaluation's
+    cut-off) for a scenario of the ``CatenaryASM2`` FMU whose pantographs' receptances are
+    known (:func:`orchestrator.closed_form.closed_form_model`: pcosim's lumped pantographs or
+    roles with ``[pantographs.lumped]``), with the scenario's string, speed, contact points
+    and height profile; {} for any other scenario. The FMUs named are found in (or built
+    into) ``build_dir``."""
     try:
-        cat = sc.instance("catenary")
-    except Exception:
+        m = closed_form_model(sc, resolve_fmus(sc, build_dir))
+        ref = cm.steady_contact_forces(m.profile, m.speed, m.string, [LumpedPantograph(p.params) for p in m.ports],
+                                       offsets=m.offsets, f_max_hz=sc.evaluation.lowpass_hz)
+    except (NotApplicable, InputError):
         return {}
-    p = cat.parameters
-    if cat.fmu != "CatenaryASM2" or p.get("z0_file") or "speed" not in p:
-        return {}
-    names = [i.name for i in sc.instances if i.name != "catenary"]
-    pans = [sc.instance(n) for n in names]
-    if not pans or any(i.fmu not in _PANTOGRAPH_FMUS for i in pans) or len({i.fmu for i in pans}) > 1:
-        return {}
-    n = _PANTOGRAPH_FMUS[pans[0].fmu]
-    defaults = _default_pantograph(pans[0].fmu).to_dict()
-    q = pans[0].parameters
-    if any(q != i.parameters for i in pans[1:]):
-        return {}
-    params = PantographParameters(m=tuple(q.get(f"m[{i + 1}]", defaults["m"][i]) for i in range(n)),
-                                  c=tuple(q.get(f"c[{i + 1}]", defaults["c"][i]) for i in range(n)),
-                                  k=tuple(q.get(f"k[{i + 1}]", defaults["k"][i]) for i in range(n)),
-                                  k_h=q.get("k_h", defaults["k_h"]))
-    string = cm.ASM2Parameters(**{k: float(p.get(k, getattr(cm.SEED_ASM2, k))) for k in ("T", "k", "mu", "alpha",
-                                                                                        "beta")})
-    two = p.get("n_pantographs", 1) == 2
-    ref = cm.steady_contact_forces(scenario_profile(sc), float(p["speed"]), string, LumpedPantograph(params),
-                                   separation=float(p["L"]) if two else None)
-    return {role.name: float(ref.sigma[row]) for row, role in enumerate(sc.pantographs[: ref.sigma.size])}
-
-
-def _default_pantograph(fmu_name: str) -> PantographParameters:
-    from pantograph_model import EN50318_PANTOGRAPH, SEED_PANTOGRAPH
-    return SEED_PANTOGRAPH if fmu_name == "Pantograph3Mass" else EN50318_PANTOGRAPH
+    return {port.name: float(sigma) for port, sigma in zip(m.ports, ref.sigma)}
 
 
 def closed_form_columns(sc) -> dict:

@@ -71,7 +71,7 @@ def run_and_report(scenario_path, a, out: Path) -> int:
           f"{s['wall_time_s']:.1f} s wall, {(s['real_time_factor'] or 0):.1f}x real time")
     for name, st in res.statistics.items():
         if "std" in st:
-            print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N, max {st['max']:.1f} N, "
+            print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N{_other_sigma(st)}, max {st['max']:.1f} N, "
                   f"min {st['min']:.1f} N, contact loss {st['contact_loss_pct']:.2f} %"
                   + (f", steady-arm uplift max {1e3 * st['uplift_max_m']:.1f} mm"
                      if st.get("uplift_max_m") is not None else ""))
@@ -87,6 +87,8 @@ def run_and_report(scenario_path, a, out: Path) -> int:
                        if ee["harmonics_rel_max"] is not None else "")
                 print(f"  {'':>10}  error estimate of the step and the coupling: std {ee['sigma_N']:.2g} N "
                       f"({100 * (ee['sigma_rel'] or 0):.2g} %){har} (order {ee['order']:g})")
+    for line in _closed_form_lines(s.get("closed_form"), out):
+        print(line)
     for w in s["warnings"]:
         print(f"pcosim: warning: {w}", file=sys.stderr)
     print(f"  wrote {', '.join(s.get('files', []))} to {out}")
@@ -121,3 +123,26 @@ def cmd_export(a) -> int:
           f"{out.stat().st_size / 1e6:.1f} MB)")
     return 0
 
+
+
+def _other_sigma(st: dict) -> str:
+    """' (Butterworth 4, 20 Hz; ideal: 54.36 N)': which low-pass the std is, and the other one's."""
+    f = st.get("filter")
+    if not f:
+        return ""
+    if f["kind"] == "ideal":
+        return f" (ideal low-pass {f['cutoff_hz']:g} Hz; Butterworth: {st['std_butterworth']:.2f} N)"
+    return f" (Butterworth {f['order']}, {f['cutoff_hz']:g} Hz; ideal: {st['std_ideal']:.2f} N)"
+
+
+def _closed_form_lines(cf: dict | None, out) -> list[str]:
+    """The run's closed-form check in a line or two."""
+    if not cf:
+        return []
+    if not cf.get("applies"):
+        return [f"  closed form: not compared: {cf.get('reason', '')}"] if cf.get("reason") else []
+    h, sg = cf.get("largest_harmonic_difference") or {}, cf.get("largest_sigma_difference") or {}
+    if h.get("value") is None:
+        return []
+    return [f"  closed form (Eqs. 24-30, 45): largest harmonic difference {100 * h['value']:.2g} % ({h['pantograph']}, "
+            f"n = {h['n']}), sigma {100 * abs(sg.get('value') or 0):.2g} %; the table: pcosim check {out}"]

@@ -70,7 +70,8 @@ RUN_SETTINGS = {"stop_time": "s", "step": "s", "tolerance": "", "max_iterations"
                 "record_every": "", "error_tolerance": "", "max_step": "s"}
 
 #: The evaluation settings a study may vary (as ``evaluation.<name>``) with their units.
-EVALUATION_SETTINGS = {"start": "s", "end": "s", "lowpass_hz": "Hz", "span_length": "m"}
+EVALUATION_SETTINGS = {"start": "s", "end": "s", "lowpass_hz": "Hz", "span_length": "m", "filter": "",
+                       "filter_order": ""}
 
 _SETTINGS = {"run": RUN_SETTINGS, "evaluation": EVALUATION_SETTINGS}
 

@@ -1,4 +1,6 @@
 """Time-domain realisation of the ASM2 receptances against the closed form (Eqs. 15-17)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from tests.helpers.harmonic import hold_factor, lock_in
@@ -42,6 +44,34 @@ def test_fits_match_closed_form_all_speeds(vk, which, L):
     fit = fit_receptance(SEED, vk / 3.6, which, L)
     mag, ph, absolute = _dense_errors(fit, vk / 3.6, L)
     assert mag < 1e-3 and ph < 1e-3 and absolute < 1e-3
+
+
+@pytest.mark.parametrize("which", ["12", "21"])
+def test_fits_far_apart(which):
+    """600 m apart at 250 km/h the coupling above the moving-frame resonance is a delay line of
+    ~2.8 s (behind) or ~7.6 s (ahead) that has lost only a few percent at 1 Hz and is very
+    dispersive near the resonance; the check error is sharply minimal a few percent under
+    the smallest group delay, with other local minima, and the delay search's fall-back
+    scan finds it (without it the behind fit was 1.6 times |H| off)."""
+    v = 250 / 3.6
+    fit = fit_receptance(SEED, v, which, 600.0)
+    mag, ph, absolute = _dense_errors(fit, v, 600.0)
+    assert fit.max_error < 1e-3 and mag < 1e-3 and ph < 1e-3 and absolute < 1e-3
+
+
+def test_a_fit_far_off_the_closed_form_is_refused(monkeypatch):
+    """A realisation refuses a coupling fit more than FIT_REFUSAL times its tolerance off."""
+    import catenary_model.realization.stepper as st
+    good = st.fit_receptance
+
+    def poor(params, v, which="11", L=0.0, tol=1e-3):
+        fit = good(params, v, which, L, tol=tol)
+        return fit if which == "11" else replace(fit, max_error=0.5)
+
+    monkeypatch.setattr(st, "fit_receptance", poor)
+    with pytest.raises(cm.ParameterError, match=r"^the receptance between contact points 1 and 2 \(200 m apart\) "
+                                                 r"could not be fitted at 83.3333 m/s: error 0.5 with 40 pole pairs"):
+        ASM2Realization(SEED, 300 / 3.6, offsets=(200.0, 0.0))
 
 
 @pytest.mark.parametrize("hold", ["quadratic", "foh", "zoh"])

@@ -224,24 +224,105 @@ def test_harmonics_of_record_recovers_the_closed_form_with_its_phase_reference()
 def test_the_cosimulation_study_holds_the_papers_settings():
     """The co-simulations of Figs. 14-16 as the study runner's cases: the settings each case's
     scenario gets, computed here from the paper's line positions and Eq. 41 as they are in
-    the text (x from 130 m to 1820 m, window 455-1625 m, 1 ms, 20 Hz)."""
+    the text (x from 130 m to 1820 m, window 455-1625 m, 1 ms, 20 Hz, 4th-order Butterworth),
+    at the shares of F_m asked for (100 % by default)."""
     from orchestrator.apps.paper.runs import cosim_study
 
-    study, data = cosim_study((200, 240, 350), 0.5)
+    study, data = cosim_study((200, 240, 350, 350), 0.5, levels=(1.0, 1.0, 1.0, 0.7))
     cases = study.cases()
-    assert [round(c.values["catenary.speed"] * 3.6, 9) for c in cases] == [200, 240, 350]
-    for c, v_kmh in zip(cases, (200, 240, 350)):
+    assert [round(c.values["catenary.speed"] * 3.6, 9) for c in cases] == [200, 240, 350, 350]
+    for c, v_kmh, share in zip(cases, (200, 240, 350, 350), (1.0, 1.0, 1.0, 0.7)):
         v = v_kmh / 3.6
         sc, p = c.scenario, {i.name: i.parameters for i in c.scenario.instances}
         assert p["catenary"]["speed"] == v
-        assert p["catenary"]["F_mean"] == pytest.approx(0.00097 * v_kmh ** 2 + 70, rel=1e-14)
+        assert p["catenary"]["F_mean"] == pytest.approx(share * (0.00097 * v_kmh ** 2 + 70), rel=1e-14)
         assert p["pantograph"]["F_static"] == p["catenary"]["F_mean"]
         assert (p["catenary"]["x_start"], p["catenary"]["mesh_size"]) == (130.0, 0.5)
         n = round(1690.0 / v / 1e-3)
         assert sc.run.step == 1e-3 and sc.run.stop_time == pytest.approx(n * 1e-3, abs=1e-9)
         assert sc.evaluation.start == (455.0 - 130.0) / v and sc.evaluation.end == (1625.0 - 130.0) / v
         assert sc.evaluation.lowpass_hz == 20.0
-    assert data["derived"]["catenary.F_mean"] == "0.00097 * (catenary.speed * 3.6)**2 + 70"
+        assert (sc.evaluation.filter, sc.evaluation.filter_order) == ("butterworth", 4)
+    assert data["combine"] == "zip" and data["derived"]["pantograph.F_static"] == "catenary.F_mean"
+    default, _ = cosim_study((300,), 0.5)
+    assert default.cases()[0].values["catenary.F_mean"] == pytest.approx(157.3, rel=1e-14)
+
+
+def test_cosimulation_cases_and_the_quick_set():
+    """Fig. 16 runs the FE at 70-100 % of F_m at every speed; --quick at 100 % and 70 % at 350
+    km/h only."""
+    from orchestrator.apps.paper.dynamic import cosim_cases
+
+    D = paper.DYNAMIC
+    full = cosim_cases(D["speeds_kmh"], D["force_levels"])
+    assert len(full) == 64 and full[:4] == [(200.0, 0.7), (200.0, 0.8), (200.0, 0.9), (200.0, 1.0)]
+    quick = cosim_cases(D["quick_speeds_kmh"], D["quick_force_levels"], D["quick_force_level_speeds_kmh"])
+    assert quick == [(200.0, 1.0), (300.0, 1.0), (350.0, 0.7), (350.0, 1.0)]
+
+
+def test_asm2_butterworth_sigma_is_the_summaries_filter_on_its_history():
+    """ASM2's sigma after the summaries' Butterworth (its harmonics up to 80 Hz weighted by the
+    filter's gain) is what the summaries' statistics give on the closed form's own history
+    (6 spans at 300 km/h, sampled at 1 ms, a span every 780 samples), and its ideal sigma is
+    Eq. 45; the Butterworth's history is its filtered history."""
+    from pantograph_model import LumpedPantograph, PantographParameters
+
+    from orchestrator.apps.paper.dynamic import _asm2_wide, asm2_butterworth, asm2_sigma_butterworth
+    from orchestrator.stats import en50317_statistics, lowpass
+
+    prof = cm.harmonic_profile(65.0, {2: 1e-3, 7: 3e-3, 8: 2e-3j, 15: 1e-3, 18: 1e-3, 25: 0.5e-3}, mean=5.3,
+                               samples=1040)
+    Hp = LumpedPantograph(PantographParameters())
+    wide = _asm2_wide(prof, 300.0, cm.SEED_ASM2, Hp)
+    assert wide.omega.max() / (2 * np.pi) > 75.0 and wide.mean_force == pytest.approx(157.3)
+    dt = 1e-3
+    t = dt * np.arange(12 * 780)
+    F = wide.time_history(t)[0]
+    st = en50317_statistics(t, F, 3 * 780 * dt, 9 * 780 * dt - dt / 2, 20.0)
+    assert st["samples"] == 6 * 780
+    s_bw = asm2_sigma_butterworth(prof, [300.0], cm.SEED_ASM2, Hp)[0]
+    s_id = cm.sigma_vs_speed(prof, [300 / 3.6], cm.SEED_ASM2, Hp)[0, 0]
+    assert s_bw < s_id
+    assert st["std_butterworth"] == pytest.approx(s_bw, rel=1e-3)
+    assert st["std_ideal"] == pytest.approx(s_id, rel=1e-9)
+    hist = asm2_butterworth(prof, 300.0, cm.SEED_ASM2, Hp).time_history(t)[0]
+    mid = slice(3 * 780, 9 * 780)
+    assert np.abs(hist[mid] - lowpass(t, F, 20.0)[mid]).max() < 2e-3 * s_bw
+
+
+def _fake_run(v, share, sigma_ideal, sigma_bw):
+    return {"kind": "cosim", "v_kmh": v, "F_mean_N": share * float(cm.max_mean_contact_force(v)),
+            "force_level": share, "status": "completed", "std": sigma_bw, "std_ideal": sigma_ideal,
+            "std_butterworth": sigma_bw, "mean": share * float(cm.max_mean_contact_force(v))}
+
+
+def test_fig16_compares_on_one_definition_at_each_force_level(tmp_path):
+    """Fig. 16's numbers from given FE results: the ratios to ASM2 on the ideal band limit and
+    on the Butterworth, per share of F_m (None where a share was not run), and its figure."""
+    from pantograph_model import LumpedPantograph, PantographParameters
+
+    from orchestrator.apps.paper import dynamic, dynamic_figures
+    from orchestrator.apps.paper.reference import jsonable
+
+    prof = cm.harmonic_profile(65.0, {2: 1e-3, 7: 3e-3, 8: 2e-3j}, mean=5.3, samples=1040)
+    Hp = LumpedPantograph(PantographParameters())
+    speeds = (200, 350)
+    cos = {(200.0, 1.0): _fake_run(200, 1.0, 10.0, 9.0), (350.0, 1.0): _fake_run(350, 1.0, 30.0, 27.0),
+           (350.0, 0.7): _fake_run(350, 0.7, 29.0, 26.0)}
+    f16 = dynamic.fig16(speeds, (0.7, 1.0), cos, prof, cm.SEED_ASM2, cm.SEED_ASM2, Hp)
+    ideal = cm.sigma_vs_speed(prof, np.array(speeds) / 3.6, cm.SEED_ASM2, Hp)[0]
+    bw = dynamic.asm2_sigma_butterworth(prof, speeds, cm.SEED_ASM2, Hp)
+    assert "ideal" in f16["sigma_definition"] and f16["force_levels"] == [0.7, 1.0]
+    assert f16["sigma_fe_N"] == [10.0, 30.0] and f16["sigma_fe_butterworth_N"] == [9.0, 27.0]
+    assert f16["ratio_fe_to_asm2"] == pytest.approx([10.0 / ideal[0], 30.0 / ideal[1]])
+    assert f16["ratio_fe_to_asm2_butterworth"] == pytest.approx([9.0 / bw[0], 27.0 / bw[1]])
+    lv = f16["levels"]["70"]
+    assert lv["sigma_fe_ideal_N"] == [None, 29.0] and lv["run"] == [False, True]
+    assert lv["ratio_fe_to_asm2_ideal"][1] == pytest.approx(29.0 / ideal[1])
+    assert lv["F_mean_N"] == pytest.approx(0.7 * cm.max_mean_contact_force(np.array(speeds)))
+    assert len(f16["asm2_dense"]["sigma_asm2_butterworth_N"]) == 151
+    dynamic_figures.plot_fig16(tmp_path / "fig16.png", jsonable(f16))
+    assert (tmp_path / "fig16.png").stat().st_size > 10_000
 
 
 def test_monolithic_runs_on_workers_give_the_in_process_numbers():
@@ -300,15 +381,28 @@ def test_quick_dynamic_part_writes_its_figures_and_keys(quick_run, capsys):
     # the co-simulations are a study's cases: a second run skips them and gives the same figures
     assert (s["executor"], s["jobs"], s["fe_cases_folder"]) == ("processes", 2, "dynamic_cases")
     table = (out / "dynamic_cases" / "cases.csv").read_text().splitlines()
-    assert len(table) == 4 and all(",completed," in r for r in table[1:])
+    assert len(table) == 5 and all(",completed," in r for r in table[1:])  # 350 km/h at 70 % too
 
 
 @pytest.mark.slow
 def test_quick_fe_sigma_against_asm2(quick_run):
     """Fig. 16: every co-simulation completed, its sigma positive and within a factor 2 of
-    ASM2's (our k, mu); the evaluation window long enough (sigma moves < 1 % per span left
-    out); the mean force F_m of Eq. 41 on both the catenary and the pantograph."""
+    ASM2's (our k, mu), both on the ideal band limit, the ratios on the Butterworth beside
+    them; the evaluation window long enough (sigma moves < 1 % per span left out); the mean
+    force F_m of Eq. 41 on both the catenary and the pantograph; at 350 km/h the FE at 70 % of
+    F_m too."""
     f16 = quick_run[2]["dynamic"]["fig16"]
+    assert "ideal" in f16["sigma_definition"] and f16["force_levels"] == [0.7, 1.0]
+    for i, r in enumerate(f16["fe_runs"]):
+        assert r["force_level"] == 1.0 and r["filter"]["kind"] == "butterworth"
+        assert f16["sigma_fe_N"][i] == r["std_ideal"] and f16["sigma_fe_butterworth_N"][i] == r["std"]
+        assert f16["ratio_fe_to_asm2"][i] == pytest.approx(r["std_ideal"] / f16["sigma_asm2_N"][i])
+        assert f16["ratio_fe_to_asm2_butterworth"][i] == pytest.approx(r["std"] / f16["sigma_asm2_butterworth_N"][i])
+        assert 0.8 < f16["sigma_asm2_butterworth_N"][i] / f16["sigma_asm2_N"][i] < 1.0
+    low = f16["levels"]["70"]
+    assert low["run"] == [False, False, True] and low["sigma_fe_ideal_N"][:2] == [None, None]
+    assert low["F_mean_N"][2] == pytest.approx(0.7 * (0.00097 * 350**2 + 70))
+    assert low["ratio_fe_to_asm2_ideal"][2] == pytest.approx(low["sigma_fe_ideal_N"][2] / f16["sigma_asm2_N"][2])
     for v, s_fe, s_a, Fm, r in zip(f16["speed_kmh"], f16["sigma_fe_N"], f16["sigma_asm2_N"],
                                    f16["F_mean_N"], f16["fe_runs"]):
         assert r["status"] == "completed", r
@@ -323,13 +417,16 @@ def test_quick_fe_sigma_against_asm2(quick_run):
 
 @pytest.mark.slow
 def test_quick_harmonics_and_history(quick_run):
-    """Figs. 14-15: the FE harmonics give back the time-domain sigma (the 20 Hz low-pass
-    attenuates the top harmonics a little); the low-passed history over the last span has the
-    mean F_m within 2 %; the ASM2 history has the closed form's sigma."""
+    """Figs. 14-15: the FE harmonics give back the band-limited sigma of the record (and the
+    Butterworth's, which attenuates the top harmonics a little); the band-limited history over
+    the last span has the mean F_m within 2 %; the ASM2 histories have the closed form's sigma,
+    ideal and after the Butterworth."""
     d = quick_run[2]["dynamic"]
     for v in ("200", "300", "350"):
         h, g = d["fig14"][v], d["fig15"][v]
         assert h["sigma_fe_from_harmonics_N"] == pytest.approx(h["sigma_fe_time_domain_N"], rel=0.1)
+        assert h["sigma_fe_from_harmonics_N"] == pytest.approx(h["sigma_fe_ideal_N"], rel=0.05)
+        assert h["sigma_fe_time_domain_N"] == h["sigma_fe_butterworth_N"]
         assert len(h["n"]) == len(h["amplitude_fe_N"]) == len(h["amplitude_asm2_N"])
         assert max(h["frequency_hz"]) < 20.0
         assert g["span_start_m"] == 1560.0
@@ -338,6 +435,8 @@ def test_quick_harmonics_and_history(quick_run):
         assert np.mean(g["F_fe_N"]) == pytest.approx(g["F_mean_N"], rel=0.02)
         F_a = np.array(g["F_asm2_N"][:-1])  # one period without the repeated end point
         assert F_a.std() == pytest.approx(h["sigma_asm2_N"], rel=0.01)
+        assert np.std(g["F_asm2_butterworth_N"][:-1]) == pytest.approx(h["sigma_asm2_butterworth_N"], rel=0.01)
+        assert len(g["F_fe_butterworth_N"]) == len(g["F_fe_N"])
 
 
 @pytest.mark.slow
@@ -372,7 +471,7 @@ def test_quick_dynamic_part_again_on_a_dask_cluster(quick_run, capsys):
     after = json.loads((out / "paper.json").read_text())["dynamic"]
     assert (after["settings"]["executor"], after["settings"]["jobs"]) == ("dask", 2)
     study = json.loads((out / "dynamic_cases" / "study.json").read_text())
-    assert (study["skipped"], study["ran"]) == (3, 0)
+    assert (study["skipped"], study["ran"]) == (4, 0)
     assert after["fig16"]["sigma_fe_N"] == before["fig16"]["sigma_fe_N"]
     for v in before["fig18"]:
         assert after["fig18"][v]["sigma_fe_trailing_N"] == before["fig18"][v]["sigma_fe_trailing_N"]

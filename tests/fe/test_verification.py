@@ -300,3 +300,65 @@ def test_seed_sigma_converges_with_the_mesh(fmu_dir):
           f"rate log2 = {rate:.2f}")
     assert d2 < d1
     assert d2 < 0.01 * sig[0.25]
+
+
+# --- 1d. three pantographs on the pre-sagged uniform string ----------------------------------------------
+
+def _three_pantographs(design, x_trailing: float, stop: float, spacing: float, mesh: float = 0.25):
+    """fe_scenario with three Pantograph3Mass FMUs ``spacing`` apart on ports 1-3."""
+    from orchestrator.scenario import Connection, Instance, PantographRole
+    sc = fe_scenario(design, x_start=x_trailing, stop=stop, mesh=mesh)
+    sc = sc.with_parameters({"catenary.n_pantographs": 3, "catenary.L": spacing})
+    pan = sc.instance("pantograph")
+    insts = [i for i in sc.instances if i.name != "pantograph"]
+    conns, roles = [], []
+    for i in range(1, 4):
+        insts.append(Instance(f"p{i}", pan.fmu, dict(pan.parameters)))
+        conns += [Connection(f"p{i}.F_contact", f"catenary.F_contact_{i}"),
+                  Connection(f"catenary.z_wire_{i}", f"p{i}.z_wire")]
+        roles.append(PantographRole(f"p{i}", f"p{i}.F_contact", f"catenary.x_{i}", f"catenary.z_wire_{i}",
+                                    f"catenary.uplift_{i}"))
+    return replace(sc, instances=tuple(insts), connections=tuple(conns), pantographs=tuple(roles), record=())
+
+
+@pytest.mark.slow
+def test_three_pantographs_on_the_uniform_string_are_the_closed_form(fmu_dir):
+    """Three Pantograph3Mass FMUs 37 m apart on the uniform string with its 20 mm pre-sag
+    (the FE model's own height profile), 300 km/h, iterative coupling at 0.5 ms: the closed
+    form with the 3 x 3 receptances (Eqs. 24-30 for three points) within 2 % on every
+    harmonic above 2 % of the pantograph's largest (relative to the largest) and on sigma.
+    The middle pantograph starts at the reflection-free point; the run stops at 12 s, before
+    the anchors' first reflections reach the leading one (13.3 s less the 37 m it is ahead),
+    and is evaluated from 4 s.
+
+    The step is half the single-pantograph checks': the waves between the pantographs
+    reach 30-35 Hz in the line's frame (Omega + k v), where HHT's period error,
+    ~(omega h)^2 / 12, shifts their phase over the 37-74 m they travel. Measured: at 1 ms
+    the harmonics above 10 Hz are 0.15-0.25 rad off (largest difference 7.3 %, sigma within
+    1.2 %), at 0.5 ms a quarter of that (second order in the step; 0.06 rad, 1.24-1.97 %,
+    sigma +0.05 to +0.24 %); halving the mesh instead changes nothing (4.6-7.3 % at 1 ms)."""
+    x_mid, _ = reflection_free_start(V300)
+    spacing = 37.0
+    sc = _three_pantographs(PRESAG_DESIGN, x_mid - spacing, 12.0, spacing).with_run(step=0.0005)
+    res = run_scenario(sc, build_dir=fmu_dir, progress=False)
+    assert res.outcome.status == "completed", res.outcome.message
+    prof = cm.harmonic_profile(65.0, presag_harmonics(PRESAG), mean=0.0, samples=520)
+    ref = cm.steady_contact_forces(prof, V300, ASM2, LumpedPantograph(PantographParameters()),
+                                   offsets=(2 * spacing, spacing, 0.0))
+    sel = res.time >= 4.0
+    x = res.data["catenary.x_3"][sel]
+    lines, errors = [], []
+    for i, role in enumerate(sc.pantographs):
+        F = res.data[role.force][sel]
+        assert F.min() > 0  # in contact: linear
+        got, _ = harmonics_of_record(x, F, 65.0, ref.n)
+        r = ref.F[i]
+        big = np.abs(r) > 0.02 * np.abs(r).max()
+        diff = float(np.abs(got[big] - r[big]).max() / np.abs(r).max())
+        sig = float(np.sqrt(0.5 * np.sum(np.abs(got) ** 2)))
+        lines.append(f"{role.name}: harmonics {100 * diff:.2f} %, sigma {sig:.3f} vs {ref.sigma[i]:.3f} N "
+                     f"({100 * (sig / ref.sigma[i] - 1):+.2f} %)")
+        errors.append((diff, sig / ref.sigma[i] - 1))
+    print("\n[1d] three pantographs 37 m apart, uniform string with pre-sag, 300 km/h: " + "; ".join(lines))
+    for diff, dsig in errors:
+        assert diff < 0.02 and abs(dsig) < 0.02

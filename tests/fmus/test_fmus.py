@@ -117,7 +117,11 @@ def test_state_save_restore_exact(fmu_dir, name, params, inp, outs):
 
 @pytest.mark.parametrize("name,param,value,message", [
     ("CatenaryASM2", "T", -5.0, "parameter 'T' must be > 0 (got -5)"),
-    ("CatenaryASM2", "n_pantographs", 3, "'n_pantographs' must be 1 or 2 (got 3)"),
+    ("CatenaryASM2", "n_pantographs", 9, "parameter 'n_pantographs' must be in [1, 8] (got 9)"),
+    ("CatenaryFE", "n_pantographs", 0, "parameter 'n_pantographs' must be in [1, 8] (got 0)"),
+    ("CatenaryASM2", "offsets", "0, 30", "parameter 'offsets' must end with 0, the trailing pantograph's own offset"),
+    ("CatenaryFE", "offsets", "30, 0", "parameter 'offsets' must list 1 distances, one per pantograph"),
+    ("CatenaryASM2", "offsets", "a, 0", "parameter 'offsets' must be distances [m] separated by commas"),
     ("CatenaryASM2", "z0_harmonics", "7-3", "'z0_harmonics' must be"),
     ("CatenaryASM2", "z0_file", "/no/such/profile.txt", "does not exist"),
     ("Pantograph3Mass", "m[2]", 0.0, "parameter 'm[2]' must be > 0 (got 0)"),

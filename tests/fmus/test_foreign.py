@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from orchestrator.apps.closed_form import compare
+from tests.helpers import build_foreign_fmus
 from orchestrator.build import REPO_ROOT, resolve_fmus
 from orchestrator.scenario import load_scenario
 from pantograph_model import PantographParameters
@@ -29,12 +30,7 @@ TRANSFORMED = '''connections = [
 @pytest.fixture(scope="module")
 def foreign_fmus(tmp_path_factory):
     """Both foreign FMUs, built exactly as their author would: `pythonfmu build -f SCRIPT`."""
-    out = tmp_path_factory.mktemp("foreign")
-    for script, extra in (("foreign_pantograph.py", []), ("foreign_pantograph_mm.py", ["foreign_pantograph.py"])):
-        cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(FOREIGN / script), "-d", str(out)]
-        done = subprocess.run(cmd + [str(FOREIGN / e) for e in extra], capture_output=True, text=True)
-        assert done.returncode == 0, done.stderr
-    return out
+    return build_foreign_fmus(tmp_path_factory.mktemp("foreign"))
 
 
 def _scenario(tmp_path, fmu: Path, transformed: bool = False) -> Path:

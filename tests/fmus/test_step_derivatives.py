@@ -52,26 +52,34 @@ def _check(inst, set_, t, inputs, outputs, u, du):
     return J
 
 
+def _ports(n: int):
+    """Inputs and outputs of a catenary's first n + 1 ports (one more than its points), the
+    forces driven and the step's forces."""
+    k = n + 1
+    inputs = [f"F_contact_{i + 1}" for i in range(k)]
+    outputs = [f"z_wire_{i + 1}" for i in range(k)]
+    drive = lambda j: [150 + (20 - 3 * i) * np.sin(j / (5 + i)) for i in range(k)]  # noqa: E731
+    return inputs, outputs, drive, [160.0 - 5 * i for i in range(k)]
+
+
 @pytest.mark.parametrize("interp", [0, 1, 2])
-@pytest.mark.parametrize("n", [1, 2])
+@pytest.mark.parametrize("n", [1, 2, 3])
 def test_catenary_asm2(fmu_dir, n, interp):
-    inputs = ["F_contact_1", "F_contact_2"]
-    J = _check(*_start(fmu_dir / "CatenaryASM2.fmu", {"n_pantographs": n, "input_interpolation": interp},
-                       inputs, lambda k: [150 + 20 * np.sin(k / 5), 140 + 15 * np.cos(k / 7)]),
-               inputs, ["z_wire_1", "z_wire_2"], [160.0, 150.0], 1.0)
-    if n == 1:  # point 2 repeats point 1; F_contact_2 acts nowhere
-        assert J[1, 0] == J[0, 0] and J[0, 1] == J[1, 1] == 0.0
+    inputs, outputs, drive, u = _ports(n)
+    J = _check(*_start(fmu_dir / "CatenaryASM2.fmu", {"n_pantographs": n, "L": 40.0, "input_interpolation": interp},
+                       inputs, drive), inputs, outputs, u, 1.0)
+    # the port beyond the n points repeats the trailing point; its force acts nowhere
+    assert np.array_equal(J[n], J[n - 1]) and np.all(J[:, n] == 0.0)
 
 
 @pytest.mark.parametrize("interp", [0, 2])
-@pytest.mark.parametrize("n", [1, 2])
+@pytest.mark.parametrize("n", [1, 2, 3])
 def test_catenary_fe(fmu_dir, short_design, n, interp):
-    inputs = ["F_contact_1", "F_contact_2"]
+    inputs, outputs, drive, u = _ports(n)
     params = {"design": str(short_design), "x_start": 70.0, "F_mean": 150.0, "n_pantographs": n,
-              "L": 60.0, "input_interpolation": interp}
-    _check(*_start(fmu_dir / "CatenaryFE.fmu", params, inputs,
-                   lambda k: [150 + 20 * np.sin(k / 5), 140 + 15 * np.cos(k / 7)]),
-           inputs, ["z_wire_1", "z_wire_2"], [160.0, 150.0], 1.0)
+              "L": 30.0, "input_interpolation": interp}
+    J = _check(*_start(fmu_dir / "CatenaryFE.fmu", params, inputs, drive), inputs, outputs, u, 1.0)
+    assert np.array_equal(J[n], J[n - 1]) and np.all(J[:, n] == 0.0)
 
 
 @pytest.mark.parametrize("interp", [0, 1, 2])

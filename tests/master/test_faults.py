@@ -114,7 +114,7 @@ def test_a_self_loop_and_an_unconnected_catenary_are_warned_about(tmp_path, fmu_
     assert proc.returncode == 0, proc.stderr
     warnings = ["connection pantograph.z_head -> pantograph.z_wire feeds an output of 'pantograph' back to "
                 "its own input",
-                "instance 'catenary': none of its inputs ['F_contact_1', 'F_contact_2'] is connected: they keep "
+                "instance 'catenary': none of its inputs ['F_contact_1'] is connected: they keep "
                 "their start values"]
     assert s["warnings"] == warnings
     assert [f"pcosim: warning: {w}" for w in warnings] == [x for x in proc.stderr.splitlines() if "warning" in x]

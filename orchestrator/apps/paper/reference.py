@@ -41,6 +41,11 @@ DYNAMIC = {
     "window_m": (455.0, 1625.0),  # evaluated positions: spans 8-25, 18 whole spans
     "dt_s": 1e-3,  # the paper's HHT step, also the communication step
     "lowpass_hz": 20.0,  # EN 50317
+    "filter_order": 4,  # the zero-phase Butterworth's (EN 50317's practice; the summaries' default)
+    "butterworth_harmonics_upto": 4.0,  # ASM2's Butterworth sigma: its harmonics up to 4 x the cut-off
+    "force_levels": (0.7, 0.8, 0.9, 1.0),  # Fig. 16: the FE at these shares of F_m of Eq. 41
+    "quick_force_levels": (0.7, 1.0),  # --quick: 100 % at every speed, 70 % at these only:
+    "quick_force_level_speeds_kmh": (350,),
     "record_decimation": 4,  # the records kept for Fig. 15 / paper.json: every 4th step
 }
 SCENARIO = "scenarios/fe_single.toml"  # the co-simulation of Figs. 14-16 (relative to the repo)

@@ -25,10 +25,11 @@ def fmt(v) -> str:
 
 def check_table(checks) -> list[str]:
     """The comparison rows of a part (its ``checks`` in paper.json) as lines of text."""
-    lines = [f"  {'quantity':<32} {'ours':>10} {'paper':>10}  {'target':<28} ok"]
+    w = max([32] + [len(c["quantity"]) for c in checks])
+    lines = [f"  {'quantity':<{w}} {'ours':>10} {'paper':>10}  {'target':<28} ok"]
     for c in checks:
         ok = "-" if c["pass"] is None else "yes" if c["pass"] else "NO"
-        lines.append(f"  {c['quantity']:<32} {fmt(c['ours']):>10} {fmt(c['paper']):>10}  {c['target']:<28} {ok}")
+        lines.append(f"  {c['quantity']:<{w}} {fmt(c['ours']):>10} {fmt(c['paper']):>10}  {c['target']:<28} {ok}")
     return lines
 
 
@@ -51,15 +52,27 @@ def dynamic_tables(d: dict, mesh_size: float, quick: bool, folder) -> list[str]:
                  f"{', quick' if quick else ''}, {tm['total_s']:.1f} s): {', '.join(d['figures'])}, "
                  f"paper.json in {folder}/")
     f16 = d["fig16"]
+    lines.append(f"  Fig 16, sigma [N] as {f16['sigma_definition']}; bw: after the 20 Hz Butterworth")
     lines.append(f"  {'v [km/h]':>8} {'F_m [N]':>8} {'sigma FE':>9} {'ASM2 ours':>9} {'ASM2 paper':>10} "
-                 f"{'FE/ASM2':>8} {'loss %':>7} {'window':>7} {'wall s':>7}")
+                 f"{'FE/ASM2':>8} {'FE bw':>8} {'ASM2 bw':>8} {'ratio bw':>8} {'loss %':>7} {'window':>7} "
+                 f"{'wall s':>7}")
     for i, v in enumerate(f16["speed_kmh"]):
         r = f16["fe_runs"][i]
         wc = r.get("window_check") or {}
         lines.append(f"  {v:>8} {f16['F_mean_N'][i]:>8.1f} {fmt(f16['sigma_fe_N'][i]):>9} "
                      f"{f16['sigma_asm2_N'][i]:>9.3f} {f16['sigma_asm2_paper_values_N'][i]:>10.3f} "
-                     f"{fmt(f16['ratio_fe_to_asm2'][i]):>8} {fmt(r.get('contact_loss_pct')):>7} "
+                     f"{fmt(f16['ratio_fe_to_asm2'][i]):>8} {fmt(f16['sigma_fe_butterworth_N'][i]):>8} "
+                     f"{f16['sigma_asm2_butterworth_N'][i]:>8.3f} {fmt(f16['ratio_fe_to_asm2_butterworth'][i]):>8} "
+                     f"{fmt(r.get('contact_loss_pct')):>7} "
                      f"{'<1 %' if wc.get('under_1_pct') else '-':>7} {fmt(r.get('wall_s')):>7}")
+    levels = sorted(f16["levels"].values(), key=lambda lv: lv["share_of_F_m"])
+    lines.append("  Fig 16, sigma FE (FE/ASM2) at each share of F_m:")
+    heads = [f"{100 * lv['share_of_F_m']:g} %" for lv in levels]
+    lines.append(f"  {'v [km/h]':>8} " + " ".join(f"{h:>16}" for h in heads))
+    for i, v in enumerate(f16["speed_kmh"]):
+        cells = [f"{fmt(lv['sigma_fe_ideal_N'][i])} ({fmt(lv['ratio_fe_to_asm2_ideal'][i])})"
+                 if lv["sigma_fe_ideal_N"][i] is not None else "-" for lv in levels]
+        lines.append(f"  {v:>8} " + " ".join(f"{c:>16}" for c in cells))
     lines.append(f"  Figs 14-15 (span {fmt(d['settings']['fig15_span_m'][0])}-{fmt(d['settings']['fig15_span_m'][1])} m):")
     lines.append(f"  {'v [km/h]':>8} {'sigma_n FE':>10} {'sigma ASM2':>10} {'mean/F_m-1':>10} {'corr':>6} "
                  f"{'best shift m':>12} {'corr there':>10}")
