@@ -19,7 +19,7 @@ from pantograph_model.base import InputError
 from .accuracy import NOMINAL_ORDER, estimate, force_measures
 from .algorithms import Adaptive, Iterative, make_algorithm
 from .build import resolve_fmus, source_digest
-from .closed_form import closed_form_figure, closed_form_summary
+from .evaluation.closed_form import closed_form_figure, closed_form_summary
 from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate, to_ticks
 from .fmi import FmuError, model_info, unit_definitions
 from .observers import Bound, Guard, ProgressBar, Recorder

@@ -8,6 +8,7 @@ finds or builds the FMUs). Every error names the offending key and lists the val
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -209,7 +210,7 @@ class Scenario:
                     raise ScenarioError(f"connection {c.source} -> {c.target}: no instance '{inst}'; "
                                         f"instances are {sorted(infos)}")
                 v = infos[inst].get(var)
-                valid = sorted(n for n, x in infos[inst].items() if x.causality == want)
+                valid = _listing(infos[inst], want)
                 if v is None:
                     raise ScenarioError(f"connection {c.source} -> {c.target}: instance '{inst}' has no "
                                         f"variable '{var}'; its {want}s are {valid}")
@@ -302,6 +303,37 @@ def _acting_inputs(inst: Instance, variables: dict) -> list[str]:
     if n is None:
         return inputs
     return [x for x in inputs if not (x.startswith("F_contact_") and x[10:].isdigit() and int(x[10:]) > n)]
+
+
+def _listing(variables: dict, causality: str) -> str:
+    """The names of an instance's variables of ``causality``, for a message: sorted, a
+    numbered series of three or more as one entry ('x_1..8'), the step derivatives
+    (d<output>_d<input>) counted, not listed."""
+    names = sorted(n for n, x in variables.items() if x.causality == causality)
+    outs = [n for n, x in variables.items() if x.causality == "output"]
+    ins = [n for n, x in variables.items() if x.causality == "input"]
+    derivative = {f"d{o}_d{i}" for o in outs for i in ins}
+    plain = [n for n in names if n not in derivative]
+    n_deriv = len(names) - len(plain)
+    series: dict[str, list[int]] = {}
+    for n in plain:
+        m = re.fullmatch(r"(.+)_(\d+)", n)
+        if m:
+            series.setdefault(m.group(1), []).append(int(m.group(2)))
+    shown, done = [], set()
+    for n in plain:
+        m = re.fullmatch(r"(.+)_(\d+)", n)
+        nums = sorted(series.get(m.group(1), [])) if m else []
+        if m and len(nums) >= 3 and nums == list(range(nums[0], nums[-1] + 1)):
+            if m.group(1) not in done:
+                shown.append(f"{m.group(1)}_{nums[0]}..{nums[-1]}")
+                done.add(m.group(1))
+            continue
+        shown.append(n)
+    text = "[" + ", ".join(f"'{n}'" for n in shown) + "]"
+    if n_deriv:
+        text += f" and {n_deriv} step derivative{'s' if n_deriv > 1 else ''} d<output>_d<input>"
+    return text
 
 
 def _split(ref: str) -> tuple[str, str]:

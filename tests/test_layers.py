@@ -1,6 +1,7 @@
 """The architecture as the imports show it: the base layer imports nothing of pcosim, the
-models no FMI and no master, the master not the applications; no module reaches into
-another module's private names."""
+models no FMI and no master, the master not the applications and, but for its evaluation of
+results against the models' closed forms, not the models; no module reaches into another
+module's private names."""
 import ast
 from pathlib import Path
 
@@ -12,6 +13,7 @@ ALLOWED = {
     "pantograph_model": {"pantograph_model"},
     "catenary_model": {"pantograph_model", "catenary_model"},
     "orchestrator": {"pantograph_model", "orchestrator", "fmpy", "pythonfmu"},
+    "orchestrator.evaluation": {"pantograph_model", "catenary_model", "orchestrator"},
     "orchestrator.apps": {"pantograph_model", "catenary_model", "orchestrator", "orchestrator.apps", "fmpy",
                           "pythonfmu"},
 }
@@ -43,7 +45,10 @@ def _imports(name: str, path: Path):
 
 
 def _layer(name: str) -> str:
-    return "orchestrator.apps" if name.startswith("orchestrator.apps") else name.split(".")[0]
+    for sub in ("orchestrator.apps", "orchestrator.evaluation"):
+        if name.startswith(sub):
+            return sub
+    return name.split(".")[0]
 
 
 def _violations(name: str, path: Path) -> list[str]:

@@ -14,8 +14,7 @@ from ..contacts import check_offsets
 from .dispersion import StringParameters, dispersion_coefficients, labelled_poles, poles
 from .receptance import H11 as _H11
 from .receptance import residue_sum
-from .steady import Receptance, SteadyResult, contact_force_std
-from .steady import _receptance_values as receptance_values
+from .steady import Receptance, SteadyResult, contact_force_std, receptance_values
 
 __all__ = [
     "dynamic_stiffness",

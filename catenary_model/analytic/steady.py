@@ -45,7 +45,7 @@ def single_contact_force(Z, omega, v, params: StringParameters, Hp: Receptance) 
     return -np.asarray(Z) / (Hp(omega) + _H11(omega, v, params))
 
 
-def _receptance_values(Hp, omega, n: int) -> list:
+def receptance_values(Hp, omega, n: int) -> list:
     """Each pantograph's receptance at ``omega``: ``Hp`` is one callable for all or a
     sequence of ``n``."""
     if callable(Hp):
@@ -73,7 +73,7 @@ def multiple_contact_forces(Z, omega, v, offsets, params: StringParameters, Hp) 
     v = np.asarray(v, dtype=float)
     omega, v = np.broadcast_arrays(omega, v)
     p = poles(omega, v, params)
-    hp = _receptance_values(Hp, omega, n)
+    hp = receptance_values(Hp, omega, n)
     H = {}
     A = np.empty(omega.shape + (n, n), dtype=complex)
     for i in range(n):

@@ -1,5 +1,5 @@
 """``pcosim check RUN_DIR``: a finished run against the closed form, as its summary holds it
-(the ``closed_form`` block :mod:`orchestrator.closed_form` writes)."""
+(the ``closed_form`` block :mod:`orchestrator.evaluation.closed_form` writes)."""
 from __future__ import annotations
 
 import json

@@ -10,7 +10,7 @@ from pantograph_model import LumpedPantograph, PantographParameters
 from pantograph_model.base import InputError
 
 from ..build import resolve_fmus
-from ..closed_form import NotApplicable, closed_form_model
+from ..evaluation.closed_form import NotApplicable, closed_form_model
 from ..stats import harmonics_of_record
 
 __all__ = ["scenario_profile", "compare", "closed_form_sigma", "closed_form_columns"]
@@ -53,7 +53,7 @@ def compare(result, pantograph=None, t_start=None):
 def closed_form_sigma(sc, build_dir=None) -> dict:
     """{pantograph: sigma [N]} of the closed form (Eq. 45, the harmonics below the evaluation's
     cut-off) for a scenario of the ``CatenaryASM2`` FMU whose pantographs' receptances are
-    known (:func:`orchestrator.closed_form.closed_form_model`: pcosim's lumped pantographs or
+    known (:func:`orchestrator.evaluation.closed_form.closed_form_model`: pcosim's lumped pantographs or
     roles with ``[pantographs.lumped]``), with the scenario's string, speed, contact points
     and height profile; {} for any other scenario. The FMUs named are found in (or built
     into) ``build_dir``."""

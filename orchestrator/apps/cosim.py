@@ -124,7 +124,6 @@ def cmd_export(a) -> int:
     return 0
 
 
-
 def _other_sigma(st: dict) -> str:
     """' (Butterworth 4, 20 Hz; ideal: 54.36 N)': which low-pass the std is, and the other one's."""
     f = st.get("filter")

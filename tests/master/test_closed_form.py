@@ -16,7 +16,7 @@ from orchestrator.apps.cli import main
 from tests.helpers import build_foreign_fmus
 from orchestrator.apps.closed_form import compare, scenario_profile
 from orchestrator.build import REPO_ROOT, resolve_fmus
-from orchestrator.closed_form import closed_form_model, closed_form_summary, ring_fit
+from orchestrator.evaluation.closed_form import closed_form_model, closed_form_summary, ring_fit
 from orchestrator.run import run_scenario
 from orchestrator.scenario import ScenarioError, load_scenario, parse_scenario
 from orchestrator.stats import en50317_statistics

@@ -29,9 +29,8 @@ def _edit(tmp_path, text, old, new):
 @pytest.mark.parametrize("old,new,message", [
     ("[run]\n", "[run]\nstepsize = 2\n", "unknown key(s) ['stepsize'] in 's.toml' [run]; valid keys are"),
     ('"catenary.z_wire_1", "pantograph.z_wire"', '"catenary.z_wire_9", "pantograph.z_wire"',
-     "instance 'catenary' has no variable 'z_wire_9'; its outputs are ['dz_wire_1_dF_contact_1', "
-     "'dz_wire_1_dF_contact_2', 'dz_wire_2_dF_contact_1', 'dz_wire_2_dF_contact_2', 'w_1', 'w_2', 'x_1', 'x_2', "
-     "'z_wire_1', 'z_wire_2']"),
+     "instance 'catenary' has no variable 'z_wire_9'; its outputs are ['w_1..8', 'x_1..8', 'z_wire_1..8'] and 64 "
+     "step derivatives d<output>_d<input>"),
     ('"catenary.z_wire_1", "pantograph.z_wire"', '"catenary.x_1", "pantograph.z_wire"', None),
     ('"pantograph.F_contact", "catenary.F_contact_1"', '"pantograph.F_contact", "catenary.x_1"',
      "'catenary.x_1' is output, not an input"),

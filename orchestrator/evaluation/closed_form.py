@@ -22,8 +22,8 @@ from catenary_model.realization.fit import resonance_frequency_hz
 from pantograph_model import LumpedPantograph, PantographParameters
 from pantograph_model.base import InputError
 
-from .fmi import model_info
-from .stats import en50317_statistics, filter_gain, harmonic_std, harmonics_of_record, uniform
+from ..fmi import model_info
+from ..stats import en50317_statistics, filter_gain, harmonic_std, harmonics_of_record, uniform
 
 __all__ = ["NotApplicable", "Port", "ClosedFormModel", "fmu_values", "closed_form_model", "ring_fit",
            "compare_port", "closed_form_block", "closed_form_summary", "closed_form_figure", "LUMPED_FMUS", "MIN_SPANS",
@@ -439,7 +439,7 @@ def closed_form_summary(sc, paths: dict, t, data: dict, couplings=None) -> dict:
 def closed_form_figure(path: Path, block: dict) -> None:
     """Per pantograph: the amplitude of each harmonic (record and closed form, bars) and its
     phase (markers), sigma both ways in the title."""
-    from .plots import pyplot
+    from ..plots import pyplot
     plt = pyplot()
     pans = block["pantographs"]
     fig, axes = plt.subplots(len(pans), 2, figsize=(11, 3.2 * len(pans)), layout="constrained", squeeze=False)
