@@ -46,7 +46,7 @@ def test_fits_match_closed_form_all_speeds(vk, which, L):
     assert mag < 1e-3 and ph < 1e-3 and absolute < 1e-3
 
 
-@pytest.mark.parametrize("which", ["12", "21"])
+@pytest.mark.parametrize("which", [pytest.param("12", marks=pytest.mark.slow), "21"])
 def test_fits_far_apart(which):
     """600 m apart at 250 km/h the coupling above the moving-frame resonance is a delay line of
     ~2.8 s (behind) or ~7.6 s (ahead) that has lost only a few percent at 1 Hz and is very

@@ -62,8 +62,13 @@ def _ports(n: int):
     return inputs, outputs, drive, [160.0 - 5 * i for i in range(k)]
 
 
-@pytest.mark.parametrize("interp", [0, 1, 2])
-@pytest.mark.parametrize("n", [1, 2, 3])
+def _cases(interps):
+    """(n, interp): one and two points with every hold, three with the first (the others slow)."""
+    return [(n, i) for n in (1, 2) for i in interps] + [(3, interps[0])] + [
+        pytest.param(3, i, marks=pytest.mark.slow) for i in interps[1:]]
+
+
+@pytest.mark.parametrize("n,interp", _cases([0, 1, 2]))
 def test_catenary_asm2(fmu_dir, n, interp):
     inputs, outputs, drive, u = _ports(n)
     J = _check(*_start(fmu_dir / "CatenaryASM2.fmu", {"n_pantographs": n, "L": 40.0, "input_interpolation": interp},
@@ -72,8 +77,7 @@ def test_catenary_asm2(fmu_dir, n, interp):
     assert np.array_equal(J[n], J[n - 1]) and np.all(J[:, n] == 0.0)
 
 
-@pytest.mark.parametrize("interp", [0, 2])
-@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("n,interp", _cases([0, 2]))
 def test_catenary_fe(fmu_dir, short_design, n, interp):
     inputs, outputs, drive, u = _ports(n)
     params = {"design": str(short_design), "x_start": 70.0, "F_mean": 150.0, "n_pantographs": n,

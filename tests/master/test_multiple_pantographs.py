@@ -62,7 +62,7 @@ def closed_form_agreement(sc, res):
     return out, ref
 
 
-@pytest.mark.parametrize("n", [4, 3])
+@pytest.mark.parametrize("n", [4, pytest.param(3, marks=pytest.mark.slow)])
 def test_n_pantographs_on_asm2_are_the_closed_form(fmu_dir, n):
     """Measured: four pantographs, harmonics within 0.15-0.24 %, sigma within 0.07 %; three,
     harmonics within 0.22-0.25 %, sigma within 0.07 %."""
@@ -82,6 +82,7 @@ def test_n_pantographs_on_asm2_are_the_closed_form(fmu_dir, n):
         assert np.allclose(res.data[role.position] - res.data[sc.pantographs[-1].position], 37.0 * (n - 1 - i))
 
 
+@pytest.mark.slow
 def test_unequal_offsets_follow_the_parameter(fmu_dir):
     """offsets = '90, 20, 0': the x outputs sit there and the run agrees with the closed form
     for that arrangement. The trailing two interfere so strongly there (sigma ~ 110 N for
