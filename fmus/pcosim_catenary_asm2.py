@@ -94,9 +94,8 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
                     amps = cm.parse_harmonics(self.z0_harmonics)
                 except cm.ProfileError as exc:
                     raise cm.ProfileError(f"parameter 'z0_harmonics' {exc}") from None
-                nmax = max(amps) if amps else 1
                 profile = cm.harmonic_profile(self.span_length, amps, mean=self.z0_mean,
-                                              samples=max(520, 4 * nmax + 8))
+                                              samples=cm.harmonic_samples(amps))
             self.model = cm.ASM2Realization(params, self.speed, offsets=offsets, mean_forces=(self.F_mean,),
                                          hold=hold_mode(self.input_interpolation),
                                          tol=self.fit_tolerance)

@@ -18,7 +18,7 @@ from .interference import (approximate_trailing_force, dynamic_stiffness, interf
 from .parameters import (SEED_ASM2, ASM1Parameters, ASM2Parameters, critical_speed, kmh_to_ms,
                          max_mean_contact_force, support_stiffness_from_vertical_stiffness,
                          vertical_stiffness)
-from .profile import (HeightProfile, ProfileError, harmonic_profile, parse_harmonic, parse_harmonics,
+from .profile import (HeightProfile, ProfileError, harmonic_profile, harmonic_samples, parse_harmonic, parse_harmonics,
                       read_profile, write_profile)
 from .receptance import H11, H12, H21, displacement, receptances
 from .steady import (SteadyResult, contact_force_std, double_contact_forces, multiple_contact_forces,
@@ -31,7 +31,7 @@ __all__ = [
     "max_mean_contact_force", "kmh_to_ms",
     "dispersion_coefficients", "Poles", "poles", "labelled_poles", "asm1_poles",
     "displacement", "H11", "H12", "H21", "receptances",
-    "ProfileError", "HeightProfile", "harmonic_profile", "parse_harmonic", "parse_harmonics",
+    "ProfileError", "HeightProfile", "harmonic_profile", "harmonic_samples", "parse_harmonic", "parse_harmonics",
     "read_profile", "write_profile",
     "single_contact_force", "double_contact_forces", "multiple_contact_forces",
     "interference_forces", "interference_matrix", "contact_force_std", "SteadyResult",

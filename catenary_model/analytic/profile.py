@@ -20,7 +20,7 @@ import numpy as np
 
 from pantograph_model.base import ParameterError, require_positive
 
-__all__ = ["ProfileError", "HeightProfile", "read_profile", "write_profile", "harmonic_profile",
+__all__ = ["ProfileError", "HeightProfile", "read_profile", "write_profile", "harmonic_profile", "harmonic_samples",
            "parse_harmonic", "parse_harmonics", "MAX_HARMONIC", "MAX_PROFILE_SAMPLES", "MAX_PROFILE_BYTES",
            "MAX_AMPLITUDE", "MAX_MEAN_HEIGHT", "DEFAULT_SPAN_LENGTH"]
 
@@ -157,6 +157,13 @@ class HeightProfile:
         n, kn, Zn = self.harmonics(n_max)
         x = np.asarray(x, dtype=float)
         return self.mean + (Zn * np.exp(1j * x[..., None] * kn)).real.sum(axis=-1)
+
+
+def harmonic_samples(amplitudes: dict) -> int:
+    """Samples per span for a profile of the harmonics ``amplitudes`` ({n: Z_n}): at least
+    520, and 4 n_max + 8, well beyond what resolves the highest."""
+    n_max = max(amplitudes) if amplitudes else 1
+    return max(520, 4 * n_max + 8)
 
 
 def harmonic_profile(span_length: float, amplitudes: dict[int, complex], mean: float = 0.0,

@@ -112,7 +112,7 @@ def _profile(a) -> cm.HeightProfile:
             raise cm.ParameterError(f"--speed-kmh {a.speed_kmh:g} is too low for harmonics of a "
                                     f"{span:g} m span up to {a.fmax_hz:g} Hz (valid: > "
                                     f"{2 * a.fmax_hz * span / 2e6 * 3.6:.3g} km/h)")
-        return cm.harmonic_profile(span, amps, samples=int(max(520, 4 * max(amps) + 8, needed)))
+        return cm.harmonic_profile(span, amps, samples=int(max(cm.harmonic_samples(amps), needed)))
     raise cm.ParameterError("give the initial height: --profile FILE or --harmonic N:AMP_MM[:PHASE_DEG]")
 
 

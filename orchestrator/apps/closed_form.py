@@ -22,7 +22,7 @@ def scenario_profile(sc) -> cm.HeightProfile:
     p = sc.instance("catenary").parameters
     amps = cm.parse_harmonics(p["z0_harmonics"])
     return cm.harmonic_profile(p.get("span_length", cm.analytic.profile.DEFAULT_SPAN_LENGTH), amps,
-                               mean=p.get("z0_mean", 5.3), samples=max(520, 4 * max(amps) + 8))
+                               mean=p.get("z0_mean", 5.3), samples=cm.harmonic_samples(amps))
 
 
 def compare(result, pantograph=None, t_start=None):

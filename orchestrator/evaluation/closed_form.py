@@ -122,7 +122,7 @@ def _profile(p: dict) -> tuple[cm.HeightProfile, str]:
     if not amps:
         raise NotApplicable("the height profile has no harmonics (z0_harmonics is empty): nothing to compare")
     prof = cm.harmonic_profile(float(p["span_length"]), amps, mean=float(p["z0_mean"]),
-                               samples=max(520, 4 * max(amps) + 8))
+                               samples=cm.harmonic_samples(amps))
     return prof, f"z0_harmonics '{p['z0_harmonics']}'"
 
 
