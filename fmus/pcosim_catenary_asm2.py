@@ -103,13 +103,9 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
             self.log(str(exc), Fmi2Status.error)
             raise
         # z0 as a fine periodic table (band-limited interpolation of the samples' Fourier series)
-        span = profile.span_length
-        n_tab = max(profile.z.size, 1 << int(np.ceil(np.log2(span / 0.005))))
-        xs, zs = profile.resample(n_tab)  # 5 mm table of the band-limited z0
-        self._z0 = np.append(zs, zs[0]).tolist()  # a plain list: read twice per step
-        self._dx = span / n_tab
-        self._x0 = float(xs[0])
-        self._span = span
+        x0, dx, zs = profile.table()
+        self._z0 = zs.tolist()  # a plain list: read twice per step
+        self._dx, self._x0, self._span = dx, x0, profile.span_length
         for name, fit in self.model.fits.items():
             self.log(f"H{name}: {fit.model.poles.size} poles, delay {fit.delay:.4f} s, max error "
                      f"{fit.max_error:.2e} (|H| {fit.max_mag_error:.2e}, phase {fit.max_phase_error:.2e} rad) "

@@ -49,6 +49,11 @@ MAX_MEAN_HEIGHT = 100.0
 #: Span [m] of a profile given as harmonics when none is named (the seed line's).
 DEFAULT_SPAN_LENGTH = 65.0
 
+#: The spacing of the height table a time-stepping catenary interpolates in [m]
+#: (:meth:`HeightProfile.table`): 5 mm, where linear interpolation of the span harmonics up
+#: to 20 Hz at 300 km/h errs by less than a micrometre.
+TABLE_SPACING = 0.005
+
 _SPAN_RE = re.compile(r"^#\s*span_length_m\s*[=:]\s*([-+0-9.eE]+)")
 
 
@@ -151,6 +156,15 @@ class HeightProfile:
         z = np.fft.irfft(padded, n_points) * (n_points / N)
         x = self.x[0] + self.span_length * np.arange(n_points) / n_points
         return x, z
+
+    def table(self, spacing: float = TABLE_SPACING):
+        """The periodic table of the band-limited height a time-stepping catenary interpolates
+        linearly: ``(x0, dx, z)`` with ``z`` the resampled heights at ``x0 + i dx`` for
+        i = 0..n and the first repeated at the end (n a power of two, dx <= ``spacing``, at
+        least the samples' count)."""
+        n_tab = max(self.z.size, 1 << int(np.ceil(np.log2(self.span_length / spacing))))
+        xs, zs = self.resample(n_tab)
+        return float(xs[0]), self.span_length / n_tab, np.append(zs, zs[0])
 
     def evaluate(self, x, n_max: int | None = None) -> np.ndarray:
         """Height from the Fourier series at positions x [m] (periodic)."""

@@ -248,6 +248,15 @@ class ASM2Realization(TimeStepper):
         self._cu, self._cd = self._c[und], self._c[~und]
         self._xu, self._xd = self.x[und].copy(), self.x[~und].copy()
 
+    def modes(self) -> dict:
+        """The realisation as independent complex modes, for another implementation of this
+        stepper: ``a`` the poles [1/s], ``c`` the residues with their output weights
+        [m/(N s)], ``inp`` the contact point whose force drives each mode, ``out`` the point
+        it acts at, ``tau`` its delay [s]; w_i = sum over the modes acting at i of Re(c x),
+        x' = a x + F_inp(t - tau)."""
+        return {"a": self._a.copy(), "c": self._c.copy(), "inp": self._inp.copy(), "out": self._out.copy(),
+                "tau": self._tau.copy()}
+
     def step_jacobian(self) -> np.ndarray:
         """d w(t_n+1) / d F(t_n+1) of the last step, (n, n) [m/N]: the weight of the newest
         input sample in the states it drives at once, and in the delayed ones whose delay is
