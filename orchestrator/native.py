@@ -40,7 +40,7 @@ from pantograph_model.base import InputError
 
 from .build import FMU_SPECS, FMU_SRC, _BASE, _load_class, default_build_dir
 
-__all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_build_dir", "native_sources", "compile_sources",
+__all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_build_dir", "native_sources", "compile_sources",
            "fmi_headers", "COMPILE_FLAGS"]
 
 NATIVE_SRC = FMU_SRC / "native"
@@ -474,3 +474,25 @@ def _stamp(fmu: Path) -> str | None:
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return None
 
+def native_scenario(scenario, out_dir: str | Path | None = None, log=None):
+    """The scenario with each instance of a pcosim FMU that has a native version
+    (:data:`NATIVE_FMUS`) swapped for that native FMU, exported with the instance's
+    parameters (into a folder per parameter set under ``out_dir``, default
+    :func:`native_build_dir`; reused while up to date). Other instances stay as they are."""
+    from dataclasses import replace
+
+    root = Path(out_dir) if out_dir else native_build_dir()
+    insts = []
+    for inst in scenario.instances:
+        if inst.fmu not in NATIVE_FMUS:
+            insts.append(inst)
+            continue
+        key = hashlib.sha256(json.dumps([inst.fmu, sorted(inst.parameters.items())], default=str).encode())
+        try:
+            path = export_native(inst.fmu, inst.parameters, out_dir=root / key.hexdigest()[:16])
+        except InputError as exc:
+            raise InputError(f"instance '{inst.name}': {exc}") from None
+        if log:
+            log(f"native {inst.name}: {path}")
+        insts.append(replace(inst, fmu=str(path.resolve())))
+    return replace(scenario, instances=tuple(insts))

@@ -41,7 +41,7 @@ typedef struct {
     int iv[N_INTS];
     char *s[N_STRS];
     PcModel *model;
-    char failure[PC_MSG_LEN];
+    char failure[PC_MSG_LEN + 64];
 } Instance;
 
 /* An FMU state: a header and the byte image of the instance's changing values. */
@@ -54,7 +54,7 @@ typedef struct {
     double next_t;
     double r[N_REALS];
     int has_model;
-    char failure[PC_MSG_LEN];
+    char failure[PC_MSG_LEN + 64];
 } StateHeader;
 
 typedef struct {
@@ -266,7 +266,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     if (!c) return fmi2Error;
     if (c->state != ST_INITIALIZATION) return REFUSE(c, "fmi2ExitInitializationMode", "%s", where(c));
     if (build(c, "fmi2ExitInitializationMode") != fmi2OK) {
-        snprintf(c->failure, PC_MSG_LEN, "initialisation was refused");
+        snprintf(c->failure, sizeof c->failure, "initialisation was refused");
         c->state = ST_ERROR;
         return fmi2Error;
     }
@@ -317,6 +317,9 @@ static fmi2Status not_settable(Instance *c, const char *call, const char *name, 
     return fmi2Error;
 }
 
+/* Whether vr is one of the n variables of its type. */
+static int known(fmi2ValueReference vr, unsigned long n) { return (unsigned long)vr < n; }
+
 static fmi2Status unknown_vr(Instance *c, const char *call, const char *type, fmi2ValueReference vr) {
     logf_(c, fmi2Error, "logStatusError", "%s refused: value reference %u is not a %s variable of this FMU", call,
           (unsigned)vr, type);
@@ -329,7 +332,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     char msg[PC_MSG_LEN];
     if (!c || (nvr && (!vr || !value))) return fmi2Error;
     for (k = 0; k < nvr; ++k)
-        if (vr[k] >= PC_NR) return unknown_vr(c, "fmi2GetReal", "Real", vr[k]);
+        if (!known(vr[k], PC_NR)) return unknown_vr(c, "fmi2GetReal", "Real", vr[k]);
     if (c->state == ST_INITIALIZATION && (!c->model || c->dirty)) {
         /* outputs are valid in initialisation mode (masters read them to initialise others) */
         if (build(c, "fmi2GetReal") != fmi2OK) return fmi2Error;
@@ -346,7 +349,7 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     size_t k;
     if (!c || (nvr && (!vr || !value))) return fmi2Error;
     for (k = 0; k < nvr; ++k)
-        if (vr[k] >= (fmi2ValueReference)PC_NI) return unknown_vr(c, "fmi2GetInteger", "Integer", vr[k]);
+        if (!known(vr[k], PC_NI)) return unknown_vr(c, "fmi2GetInteger", "Integer", vr[k]);
     for (k = 0; k < nvr; ++k) value[k] = c->iv[vr[k]];
     return fmi2OK;
 }
@@ -364,7 +367,7 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
     size_t k;
     if (!c || (nvr && (!vr || !value))) return fmi2Error;
     for (k = 0; k < nvr; ++k)
-        if (vr[k] >= (fmi2ValueReference)PC_NS) return unknown_vr(c, "fmi2GetString", "String", vr[k]);
+        if (!known(vr[k], PC_NS)) return unknown_vr(c, "fmi2GetString", "String", vr[k]);
     for (k = 0; k < nvr; ++k) value[k] = c->s[vr[k]];
     return fmi2OK;
 }
@@ -374,7 +377,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     size_t k;
     if (!c || (nvr && (!vr || !value))) return fmi2Error;
     for (k = 0; k < nvr; ++k) { /* all or none */
-        if (vr[k] >= PC_NR) return unknown_vr(c, "fmi2SetReal", "Real", vr[k]);
+        if (!known(vr[k], PC_NR)) return unknown_vr(c, "fmi2SetReal", "Real", vr[k]);
         if (!settable(c, pc_r_kind[vr[k]])) return not_settable(c, "fmi2SetReal", pc_r_names[vr[k]], pc_r_kind[vr[k]]);
     }
     for (k = 0; k < nvr; ++k) c->r[vr[k]] = value[k];
@@ -387,7 +390,7 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
     size_t k;
     if (!c || (nvr && (!vr || !value))) return fmi2Error;
     for (k = 0; k < nvr; ++k) {
-        if (vr[k] >= (fmi2ValueReference)PC_NI) return unknown_vr(c, "fmi2SetInteger", "Integer", vr[k]);
+        if (!known(vr[k], PC_NI)) return unknown_vr(c, "fmi2SetInteger", "Integer", vr[k]);
         if (!settable(c, pc_i_kind[vr[k]]))
             return not_settable(c, "fmi2SetInteger", pc_i_names[vr[k]], pc_i_kind[vr[k]]);
     }
@@ -409,7 +412,7 @@ fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size
     size_t k;
     if (!c || (nvr && (!vr || !value))) return fmi2Error;
     for (k = 0; k < nvr; ++k) {
-        if (vr[k] >= (fmi2ValueReference)PC_NS) return unknown_vr(c, "fmi2SetString", "String", vr[k]);
+        if (!known(vr[k], PC_NS)) return unknown_vr(c, "fmi2SetString", "String", vr[k]);
         if (!settable(c, pc_s_kind[vr[k]]))
             return not_settable(c, "fmi2SetString", pc_s_names[vr[k]], pc_s_kind[vr[k]]);
     }
@@ -455,7 +458,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     rc = pc_model_step(c->model, c->r, t, h, msg);
     if (rc == PC_REFUSED) return refuse_step(c, msg);
     if (rc != PC_OK) {
-        snprintf(c->failure, PC_MSG_LEN, "the step from t = %g s failed: %s", t, msg);
+        snprintf(c->failure, sizeof c->failure, "the step from t = %g s failed: %s", t, msg);
         logf_(c, fmi2Error, "logStatusError", "fmi2DoStep failed: %s", c->failure);
         c->state = ST_ERROR;
         return fmi2Discard;

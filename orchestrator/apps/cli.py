@@ -90,9 +90,22 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--no-progress", action="store_true", help="no progress bar")
     demo.set_defaults(func=_app("cosim", "cmd_demo"))
 
-    build = sub.add_parser("build", help="build the FMUs with pythonfmu (only what changed)")
-    build.add_argument("--dir", default=None, help="output folder (default fmus/build)")
+    build = sub.add_parser("build", help="build the FMUs with pythonfmu (only what changed), or with --native "
+                                         "export C source FMUs that need no Python")
+    build.add_argument("--dir", default=None, help="output folder (default fmus/build, with --native fmus/build/native)")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.add_argument("--native", action="store_true",
+                       help="FMI 2.0 source FMUs in C with a binary for this platform: CatenaryASM2 (the receptances "
+                            "fitted now, for the parameters given), Pantograph3Mass, Pantograph2Mass")
+    build.add_argument("--fmu", action="append", metavar="NAME", help="with --native: which (repeatable; default all)")
+    build.add_argument("--set", action="append", metavar="FMU.PARAM=VALUE",
+                       help="with --native: a parameter of an FMU, e.g. CatenaryASM2.speed=69.44 (repeatable)")
+    build.add_argument("--scenario", default=None,
+                       help="with --native: export the FMUs a scenario uses, with its instances' parameters")
+    build.add_argument("--pantograph", default=None, metavar="TOML",
+                       help="with --native: also a lumped pantograph from a TOML file's [pantograph] table")
+    build.add_argument("--name", default=None, help="with --pantograph: its model identifier (default: the file's stem)")
+    build.add_argument("--sources-only", action="store_true", help="with --native: no binary, sources only")
     build.set_defaults(func=_app("cosim", "cmd_build"))
 
     run = sub.add_parser("run", help="run a co-simulation scenario (TOML) or an SSP archive")
@@ -104,6 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="no error estimate in the summary (it repeats the run at 2 and 4 times the step: "
                           "+75 %% of the run's time)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--native", action="store_true", help="swap in the native FMUs (C, exported for the scenario's "
+                                                          "parameters) for CatenaryASM2 and the pantographs")
     run.set_defaults(func=_app("cosim", "cmd_run"))
 
     chk = sub.add_parser("check", help="a finished ASM2 run against the closed form: each contact-force "
@@ -116,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("scenario", help="scenario file (TOML) or SSP archive")
     exp.add_argument("--out", required=True, help="the .ssp file to write")
     _system_options(exp)
+    exp.add_argument("--native", action="store_true", help="with the native FMUs (C) for CatenaryASM2 and the pantographs")
     exp.set_defaults(func=_app("cosim", "cmd_export"))
 
     stu = sub.add_parser("study", help="a parameter sweep or Monte Carlo study of a scenario (a study TOML)")

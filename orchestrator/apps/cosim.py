@@ -38,8 +38,39 @@ def parse_set(items) -> dict:
 
 
 def cmd_build(a) -> int:
-    """``pcosim build``."""
-    build_fmus(a.dir, force=a.force)
+    """``pcosim build``; with ``--native`` the native FMUs."""
+    if not a.native:
+        extra = [o for o in ("fmu", "set", "scenario", "pantograph", "name") if getattr(a, o)] + \
+            (["sources_only"] if a.sources_only else [])
+        if extra:
+            raise InputError(f"--{extra[0].replace('_', '-')} needs --native")
+        build_fmus(a.dir, force=a.force)
+        return 0
+    from ..native import NATIVE_FMUS, export_native, native_scenario
+    if a.scenario:
+        if a.fmu or a.set or a.pantograph:
+            raise InputError("--scenario takes the FMUs and parameters from the scenario: give no --fmu, --set "
+                             "or --pantograph with it")
+        sc = native_scenario(load_system(a.scenario), a.dir)
+        for inst in sc.instances:
+            print(f"{inst.name}: {inst.fmu}")
+        return 0
+    params: dict = {}
+    for key, value in parse_set(a.set).items():
+        fmu, name = key.split(".", 1)
+        params.setdefault(fmu, {})[name] = value
+    names = a.fmu or ([] if a.pantograph else list(NATIVE_FMUS))
+    unknown = sorted(set(names + list(params)) - set(NATIVE_FMUS) - ({a.name or Path(a.pantograph).stem}
+                                                                      if a.pantograph else set()))
+    if unknown:
+        raise InputError(f"unknown native FMU(s) {unknown}; pcosim exports {sorted(NATIVE_FMUS)} natively "
+                         f"(and --pantograph FILE)")
+    for n in names:
+        print(f"wrote {export_native(n, params.get(n), a.dir, compile=not a.sources_only, force=a.force)}")
+    if a.pantograph:
+        path = export_native(parameters=params.get(a.name or Path(a.pantograph).stem), out_dir=a.dir,
+                             pantograph=a.pantograph, identifier=a.name, compile=not a.sources_only, force=a.force)
+        print(f"wrote {path}")
     return 0
 
 
@@ -60,6 +91,9 @@ def run_and_report(scenario_path, a, out: Path) -> int:
     status: 0 completed, 1 an FMU failed mid-run, 128 + the signal when interrupted (130 for
     Ctrl-C, 143 for SIGTERM, 129 for SIGHUP; data kept in every case)."""
     sc = _with_options(load_system(scenario_path), a)
+    if getattr(a, "native", False):
+        from ..native import native_scenario
+        sc = native_scenario(sc)
     res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
                        progress=None if not getattr(a, "no_progress", False) else False)
     s = res.summary
@@ -118,6 +152,9 @@ def cmd_demo(a) -> int:
 def cmd_export(a) -> int:
     """``pcosim export``: a scenario (or SSP archive) as an SSP archive with its FMUs."""
     sc = _with_options(load_system(a.scenario), a)
+    if a.native:
+        from ..native import native_scenario
+        sc = native_scenario(sc)
     out = export_ssp(sc, resolve_fmus(sc, Path(a.build_dir) if a.build_dir else None), a.out)
     print(f"wrote {out} ({len(sc.instances)} components, {len(sc.connections)} connections, "
           f"{out.stat().st_size / 1e6:.1f} MB)")

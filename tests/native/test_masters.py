@@ -1,0 +1,129 @@
+"""The shipped ASM2 scenarios with the native FMUs swapped in, in four masters: ours,
+libcosim, Ecos and fmpy's SSP runner, each from the SSP archive `pcosim export --native`
+writes (ours from the scenario). In each master the native run is compared step by step with
+the run of the same archive made with the pythonfmu FMUs: the contact forces agree to 1e-9
+of the largest (the FMUs agree to round-off, about 1e-14, and the masters are
+deterministic). libcosim's run is also compared with our master's, as for the Python FMUs.
+
+Ecos and fmpy's runner set no String parameter (and Ecos no Integer one) from an archive:
+the scenarios here use the FMU's default height profile so that the pythonfmu FMUs, which
+rely on those settings, run the same line; the native FMUs carry every value fixed at
+export as a start value and would run the scenario's profile without them."""
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from orchestrator.build import resolve_fmus
+from orchestrator.native import native_scenario
+from orchestrator.run import run_scenario
+from orchestrator.ssp import export_ssp
+
+from .conftest import SCENARIOS
+
+STEP, N = 1e-3, 3000
+TOL = 1e-9
+DEFAULT_PROFILE = "7:3.0,8:2.5"
+
+
+def _scenario(name, algorithm="jacobi"):
+    from orchestrator.scenario import load_scenario
+    sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(algorithm=algorithm, step=STEP, stop_time=N * STEP)
+    return sc.with_parameters({"catenary.z0_harmonics": DEFAULT_PROFILE})
+
+
+def _archives(tmp_path, fmu_dir, native_dir, sc):
+    nat = native_scenario(sc, native_dir / "masters")
+    return (export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "python.ssp"),
+            export_ssp(nat, resolve_fmus(nat), tmp_path / "native.ssp"), nat)
+
+
+def _agree(a, b, what):
+    a, b = np.asarray(a), np.asarray(b)
+    err = np.max(np.abs(a - b))
+    assert err <= TOL * np.max(np.abs(a)), f"{what}: {err:.3g} N apart"
+    assert np.ptp(a) > 10.0, what  # the force really varies (the parameters reached the FMUs)
+    return err
+
+
+SLOW = pytest.mark.slow
+NAMES = ["asm2_single", pytest.param("asm2_double", marks=SLOW), pytest.param("asm2_multiple", marks=SLOW)]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_our_master_runs_the_native_fmus_as_the_python_ones(fmu_dir, native_dir, name):
+    sc = _scenario(name, algorithm="iterative")
+    nat = native_scenario(sc, native_dir / "masters")
+    py = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
+    na = run_scenario(nat, progress=False, write_plots=False)
+    assert na.outcome.status == "completed"
+    for role in sc.pantographs:
+        _agree(py.data[role.force], na.data[role.force], f"{name} {role.name}")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_libcosim_runs_the_native_archive_as_the_python_one_and_as_our_master(tmp_path, fmu_dir, native_dir, name):
+    pytest.importorskip("libcosimpy", reason="libcosimpy (Open Simulation Platform) is not installed")
+    from tests.fmus.test_ssp_masters import _libcosim
+    sc = _scenario(name)
+    py_ssp, nat_ssp, _ = _archives(tmp_path, fmu_dir, native_dir, sc)
+    refs = [r.force for r in sc.pantographs]
+    py, nat = _libcosim(py_ssp, refs), _libcosim(nat_ssp, refs)
+    ours = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
+    for ref in refs:
+        _agree(py[ref], nat[ref], f"libcosim {name} {ref}")
+        _agree(ours.data[ref][1:], nat[ref], f"ours and libcosim {name} {ref}")
+
+
+def _ecos(ssp, sc, refs, h=STEP, n=N):
+    from ecospy import EcosSimulation
+    sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
+    for inst in sc.instances:  # Ecos applies the archive's Real parameters only: Integers by its API
+        for key, value in inst.parameters.items():
+            if isinstance(value, int) and not isinstance(value, bool):
+                sim.set_integer(f"{inst.name}::{key}", value)
+    sim.init()
+    names = [x.replace(".", "::", 1) for x in refs]
+    data = np.empty((n + 1, len(refs)))
+    data[0] = [sim.get_real(x) for x in names]
+    for k in range(1, n + 1):
+        sim.step()
+        data[k] = [sim.get_real(x) for x in names]
+    sim.terminate()
+    sim.free()
+    return dict(zip(refs, data.T))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_ecos_runs_the_native_archive_as_the_python_one(tmp_path, fmu_dir, native_dir, name):
+    try:
+        import ecospy  # noqa: F401
+    except (ImportError, OSError) as exc:  # OSError: libtbb.so.12 missing
+        pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
+    sc = _scenario(name)
+    py_ssp, nat_ssp, _ = _archives(tmp_path, fmu_dir, native_dir, sc)
+    refs = [r.force for r in sc.pantographs]
+    py, nat = _ecos(py_ssp, sc, refs), _ecos(nat_ssp, sc, refs)
+    for ref in refs:
+        _agree(py[ref], nat[ref], f"Ecos {name} {ref}")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmpy_simulate_ssp_runs_the_native_archive_as_the_python_one(tmp_path, fmu_dir, native_dir, name):
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd, read_ssv
+    sc = _scenario(name)
+    py_ssp, nat_ssp, _ = _archives(tmp_path, fmu_dir, native_dir, sc)
+    refs = [r.force for r in sc.pantographs]
+    runs = []
+    for ssp in (py_ssp, nat_ssp):
+        params = []  # fmpy applies no parameter binding of an archive by itself: handed over here
+        for comp in read_ssd(str(ssp)).system.elements:
+            for binding in comp.parameterBindings:
+                for p in read_ssv(str(ssp), binding.source).parameters:
+                    if p.type != "String":  # fmpy cannot set String parameters
+                        params.append(SimpleNamespace(name=f"{comp.name}.{p.name}", value=float(p.value)))
+        r = simulate_ssp(str(ssp), stop_time=N * STEP, step_size=STEP, parameter_set=SimpleNamespace(parameters=params))
+        runs.append(r)
+    for ref in refs:
+        _agree(runs[0][ref], runs[1][ref], f"fmpy simulate_ssp {name} {ref}")
