@@ -29,12 +29,13 @@ def main() -> None:
         subprocess.run([sys.executable, "-m", "orchestrator.apps.cli", "export", args.scenario, "--out", str(ssp),
                         "--stop-time", str(args.stop_time)], check=True)
         sim = EcosSimulation(ssp_path=str(ssp), step_size=args.step)
-        # Ecos applies an archive's Real parameters only: give it the Integer ones itself (a String
-        # parameter, such as the catenary's z0_harmonics, could be set with sim.set_string the same way)
+        # Ecos does not apply the archive's parameter sets: give it the parameters itself
         for inst in load_ssp(ssp).instances:
             for key, value in inst.parameters.items():
                 if isinstance(value, int) and not isinstance(value, bool):
                     sim.set_integer(f"{inst.name}::{key}", value)
+                elif isinstance(value, float):
+                    sim.set_real(f"{inst.name}::{key}", value)
                 elif isinstance(value, str):
                     sim.set_string(f"{inst.name}::{key}", value)
         sim.init()

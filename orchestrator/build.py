@@ -23,7 +23,7 @@ from xml.etree import ElementTree as ET
 from pantograph_model.base import InputError
 
 __all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "resolve_fmus",
-           "source_files", "source_digest", "REPO_ROOT"]
+           "source_files", "source_digest", "REPO_ROOT", "BASE_UNITS", "load_fmu_class"]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 FMU_SRC = REPO_ROOT / "fmus"
@@ -46,8 +46,8 @@ FMU_SPECS = {
                           ("catenary_model", "pantograph_model")),
 }
 
-# base-unit exponents (kg, m, s) of the units the FMUs use
-_BASE = {"m": (0, 1, 0), "N": (1, 1, -2), "kg": (1, 0, 0), "N.s/m": (1, 0, -1), "N/m": (1, 0, -2),
+#: base-unit exponents (kg, m, s) of the units the FMUs use
+BASE_UNITS = {"m": (0, 1, 0), "N": (1, 1, -2), "kg": (1, 0, 0), "N.s/m": (1, 0, -1), "N/m": (1, 0, -2),
          "N/m2": (1, -1, -2), "kg/m": (1, -1, 0), "1/s": (0, 0, -1), "s": (0, 0, 1), "m/s": (0, 1, -1),
          "m/N": (-1, 0, 2), "1": (0, 0, 0)}
 
@@ -90,7 +90,8 @@ def source_digest(fmu: Path) -> str | None:
         return None
 
 
-def _load_class(spec: FmuSpec):
+def load_fmu_class(spec: FmuSpec):
+    """The pythonfmu class of an FMU, loaded from its script (its variable table and more)."""
     sys.path.insert(0, str(FMU_SRC))
     try:
         mod_spec = importlib.util.spec_from_file_location(f"_pcosim_build_{spec.name}", _script(spec))
@@ -120,7 +121,7 @@ def complete_model_description(xml_text: bytes, table, dependencies) -> bytes:
         ud = ET.Element("UnitDefinitions")
         for u in used:
             el = ET.SubElement(ud, "Unit", name=u)
-            kg, m, s = _BASE[u]
+            kg, m, s = BASE_UNITS[u]
             attrs = {k: str(v) for k, v in (("kg", kg), ("m", m), ("s", s)) if v}
             ET.SubElement(el, "BaseUnit", attrs)
         pos = list(root).index(root.find("CoSimulation")) + 1
@@ -158,7 +159,7 @@ def build_fmu(spec: FmuSpec, out_dir: Path, force: bool = False) -> tuple[Path, 
     digest = _digest(spec)
     if not force and target.exists() and source_digest(target) == digest:
         return target, False
-    cls = _load_class(spec)
+    cls = load_fmu_class(spec)
     project = [FMU_SRC / "pcosim_fmu_support.py"] + [REPO_ROOT / p for p in spec.packages]
     # a folder of its own: two processes building into the same folder must not collide
     tmp = Path(tempfile.mkdtemp(prefix=f".{spec.name}.", suffix=".partial", dir=out_dir))

@@ -40,10 +40,22 @@ def _dispatch(env, instance_name, status, category, message):
     _MESSAGES.setdefault(name, []).append(f"[{label}] {text}")
 
 
+def _memory_functions():
+    """The C library's calloc and free as FMI's memory callbacks (fmpy's defaults route every
+    allocation of an FMU through Python); fmpy's where the C library is not found."""
+    import ctypes.util
+    from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "msvcrt")
+        return (ctypes.cast(libc.calloc, fmi2CallbackAllocateMemoryTYPE),
+                ctypes.cast(libc.free, fmi2CallbackFreeMemoryTYPE))
+    except (OSError, AttributeError, TypeError):  # pragma: no cover - no C library by name
+        return defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
+
+
 _CALLBACKS = fmi2CallbackFunctions()
 _CALLBACKS.logger = fmi2CallbackLoggerTYPE(_dispatch)
-_CALLBACKS.allocateMemory = defaultCallbacks.allocateMemory
-_CALLBACKS.freeMemory = defaultCallbacks.freeMemory
+_CALLBACKS.allocateMemory, _CALLBACKS.freeMemory = _memory_functions()
 try:
     from fmpy.logging import addLoggerProxy
 except ImportError:  # pragma: no cover - an fmpy without its logging proxy

@@ -38,7 +38,7 @@ from xml.etree import ElementTree as ET
 
 from pantograph_model.base import InputError
 
-from .build import FMU_SPECS, FMU_SRC, _BASE, _load_class, default_build_dir
+from .build import FMU_SPECS, FMU_SRC, BASE_UNITS, load_fmu_class, default_build_dir
 
 __all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_build_dir", "native_sources", "compile_sources",
            "fmi_headers", "COMPILE_FLAGS"]
@@ -237,7 +237,7 @@ def _prepare(name: str, parameters: dict, pantograph: str | Path | None, identif
         cls = _lumped_class(ident, params)
     elif name in NATIVE_FMUS:
         base, ident = name, identifier or name
-        cls = _load_class(FMU_SPECS[name])
+        cls = load_fmu_class(FMU_SPECS[name])
     else:
         raise InputError(f"unknown native FMU {name!r}; pcosim exports {sorted(NATIVE_FMUS)} natively, "
                          f"or a lumped pantograph from a TOML file")
@@ -332,7 +332,7 @@ def _model_description(ex: NativeExport, sources: list[str]) -> bytes:
     if used:
         ud = ET.SubElement(root, "UnitDefinitions")
         for u in used:
-            kg, m, s = _BASE[u]
+            kg, m, s = BASE_UNITS[u]
             ET.SubElement(ET.SubElement(ud, "Unit", {"name": u}), "BaseUnit",
                           {k: str(v) for k, v in (("kg", kg), ("m", m), ("s", s)) if v})
     lc = ET.SubElement(root, "LogCategories")

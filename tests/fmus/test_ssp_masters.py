@@ -110,9 +110,10 @@ def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_
 
 @pytest.mark.parametrize("name,h", [("asm2_single", 5e-4), pytest.param("asm2_double", 5e-4, marks=pytest.mark.slow)])
 def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir, name, h):
-    """Ecos (ecospy) on the exported archives. It applies the archive's Real parameters but
-    not its Integer and String ones: n_pantographs is set here through Ecos's own API before
-    it initialises, z0_harmonics is left at the FMU's default profile (harmonics 7 and 8).
+    """Ecos (ecospy) on the exported archives. It applies none of the archive's parameter
+    sets (a changed F_mean stays at the FMU's default): the Real and Integer parameters are
+    set here through Ecos's own API before it initialises, z0_harmonics (a String) is left at
+    the FMU's default profile (harmonics 7 and 8).
     Its fixed-step scheme is not ours (its first step already moves the force), so it is
     compared with the closed form of what it ran: at 0.5 ms, after 10 s, 1 % on the harmonics
     and sigma of every pantograph (measured 0.63 % for one; with the scenario's profile, up to
@@ -130,12 +131,14 @@ def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path
     ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
     n = round(25.0 / h)
     sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
-    for inst in sc.instances:  # Ecos applies the archive's Real parameters only: Integers by its API
+    for inst in sc.instances:  # the archive's parameter sets are not applied: set them by Ecos's API
         for key, value in inst.parameters.items():
             if isinstance(value, int) and not isinstance(value, bool):
                 sim.set_integer(f"{inst.name}::{key}", value)
+            elif isinstance(value, float):
+                sim.set_real(f"{inst.name}::{key}", value)
     sim.init()
-    assert sim.get_real("catenary::speed") == pytest.approx(300 / 3.6)  # the parameter sets were applied
+    assert sim.get_real("catenary::speed") == pytest.approx(300 / 3.6)
     refs = sorted({x for role in sc.pantographs for x in (role.force, role.position)})
     names = [x.replace(".", "::", 1) for x in refs]
     data = np.empty((n + 1, len(refs)))

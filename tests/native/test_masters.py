@@ -4,11 +4,13 @@ writes (ours from the scenario). In each master the native run is compared step 
 the run of the same archive made with the pythonfmu FMUs: the contact forces agree to 1e-9
 of the largest (the FMUs agree to round-off, about 1e-14, and the masters are
 deterministic). libcosim's run is also compared with our master's, as for the Python FMUs.
+Our master runs the shipped scenarios as they are, and once with loss of contact.
 
-Ecos and fmpy's runner set no String parameter (and Ecos no Integer one) from an archive:
-the scenarios here use the FMU's default height profile so that the pythonfmu FMUs, which
-rely on those settings, run the same line; the native FMUs carry every value fixed at
-export as a start value and would run the scenario's profile without them."""
+Ecos and fmpy's runner set no String parameter from an archive (and Ecos, with four
+pantographs, no parameter at all: they are set here through its API): the scenarios here use
+the FMU's default height profile so that the pythonfmu FMUs, which rely on those settings,
+run the same line; the native FMUs carry every value fixed at export as a start value and
+would run the scenario's profile without them."""
 from types import SimpleNamespace
 
 import numpy as np
@@ -38,11 +40,11 @@ def _archives(tmp_path, fmu_dir, native_dir, sc):
             export_ssp(nat, resolve_fmus(nat), tmp_path / "native.ssp"), nat)
 
 
-def _agree(a, b, what):
+def _agree(a, b, what, vary=10.0):
     a, b = np.asarray(a), np.asarray(b)
     err = np.max(np.abs(a - b))
     assert err <= TOL * np.max(np.abs(a)), f"{what}: {err:.3g} N apart"
-    assert np.ptp(a) > 10.0, what  # the force really varies (the parameters reached the FMUs)
+    assert np.ptp(a) > vary, what  # it really varies (the parameters reached the FMUs)
     return err
 
 
@@ -50,15 +52,36 @@ SLOW = pytest.mark.slow
 NAMES = ["asm2_single", pytest.param("asm2_double", marks=SLOW), pytest.param("asm2_multiple", marks=SLOW)]
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_our_master_runs_the_native_fmus_as_the_python_ones(fmu_dir, native_dir, name):
-    sc = _scenario(name, algorithm="iterative")
+def _ours_both_ways(sc, fmu_dir, native_dir):
     nat = native_scenario(sc, native_dir / "masters")
     py = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     na = run_scenario(nat, progress=False, write_plots=False)
-    assert na.outcome.status == "completed"
+    assert py.outcome.status == na.outcome.status == "completed"
     for role in sc.pantographs:
-        _agree(py.data[role.force], na.data[role.force], f"{name} {role.name}")
+        _agree(py.data[role.force], na.data[role.force], f"{role.name}")
+        _agree(py.data[role.height], na.data[role.height], f"{role.name} wire height", vary=1e-3)
+    return py, na
+
+
+@pytest.mark.parametrize("name,stop", [("asm2_single", 6.0), pytest.param("asm2_single", None, marks=SLOW),
+                                       pytest.param("asm2_double", None, marks=SLOW),
+                                       pytest.param("asm2_multiple", None, marks=SLOW)])
+def test_our_master_runs_the_shipped_scenarios_with_the_native_fmus_as_with_the_python_ones(
+        fmu_dir, native_dir, name, stop):
+    """As shipped (profile, iterative coupling, step), over the whole run in the slow set."""
+    from orchestrator.scenario import load_scenario
+    sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(error_estimate=False)
+    _ours_both_ways(sc.with_run(stop_time=stop) if stop else sc, fmu_dir, native_dir)
+
+
+def test_our_master_agrees_through_loss_of_contact(fmu_dir, native_dir):
+    """asm2_single at 90 N: the contact is lost on some steps, and the runs still agree."""
+    from orchestrator.scenario import load_scenario
+    sc = load_scenario(SCENARIOS / "asm2_single.toml").with_run(stop_time=6.0, error_estimate=False)
+    py, _ = _ours_both_ways(sc.with_parameters({"pantograph.F_static": 90.0, "catenary.F_mean": 90.0}),
+                            fmu_dir, native_dir)
+    force = py.data[sc.pantographs[0].force]
+    assert 0.0 < np.mean(force == 0.0) < 0.5
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -78,10 +101,12 @@ def test_libcosim_runs_the_native_archive_as_the_python_one_and_as_our_master(tm
 def _ecos(ssp, sc, refs, h=STEP, n=N):
     from ecospy import EcosSimulation
     sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
-    for inst in sc.instances:  # Ecos applies the archive's Real parameters only: Integers by its API
+    for inst in sc.instances:  # the parameters through Ecos's API (Strings it cannot set)
         for key, value in inst.parameters.items():
             if isinstance(value, int) and not isinstance(value, bool):
                 sim.set_integer(f"{inst.name}::{key}", value)
+            elif isinstance(value, float):
+                sim.set_real(f"{inst.name}::{key}", value)
     sim.init()
     names = [x.replace(".", "::", 1) for x in refs]
     data = np.empty((n + 1, len(refs)))
