@@ -17,6 +17,9 @@ Measured:
   comparison, the archive with the pythonfmu FMUs (not with ``--quick``). The wall time is that of
   ``simulate_until`` alone: the archive's loading and libcosim's initialisation (done with
   the first step) are set-up, so the simulated time counted starts after one step.
+* ``c_master``: the same native FMUs of ``asm2_double`` stepped by ``native_loop.c``, a
+  fixed-step Jacobi master in C (compiled here; Linux), at the scenario's step: what the FMUs
+  cost per step with no master overhead, and its ratio to libcosim's real-time factor.
 
 Targets: ``asm2_double`` at least 60 times faster than real time in our master with the
 pythonfmu FMUs; ``asm2_double`` with the native FMUs at least 1000 times faster than real
@@ -30,6 +33,7 @@ import argparse
 import importlib
 import json
 import tempfile
+import sys
 import time
 from pathlib import Path
 
@@ -207,6 +211,47 @@ def libcosim_block(sc, nat, fmu_dir: Path, out_dir: Path, with_python: bool) -> 
     return out
 
 
+def c_master_block(nat, out_dir: Path) -> dict:
+    """The native FMUs of ``nat`` (a catenary and its lumped pantographs) stepped by
+    ``native_loop.c``, a fixed-step Jacobi master in C compiled here: the FMUs' own cost per
+    step, beside libcosim's, with no master overhead to speak of."""
+    import shutil
+    import subprocess
+    import zipfile
+
+    from fmpy import read_model_description
+
+    from orchestrator.native import fmi_headers
+
+    cc = shutil.which("cc")
+    if cc is None or not sys.platform.startswith("linux"):
+        return {"unavailable": "needs a C compiler and dlopen (Linux)"}
+    exe = out_dir / "native_loop"
+    subprocess.run([cc, "-std=c99", "-O2", f"-I{fmi_headers()[0].parent}", "-o", str(exe),
+                    str(Path(__file__).with_name("native_loop.c")), "-ldl"], check=True)
+    libs = {}
+    for inst in nat.instances:
+        unzip = out_dir / inst.name
+        with zipfile.ZipFile(inst.fmu) as z:
+            z.extractall(unzip)
+        md = read_model_description(str(unzip))
+        ident = md.coSimulation.modelIdentifier
+        libs[inst.name] = (str(unzip / "binaries" / "linux64" / f"{ident}.so"), md.guid,
+                           {v.name: v.valueReference for v in md.modelVariables})
+    cat_lib, cat_guid, cat_vr = libs["catenary"]
+    args = [str(exe), f"{nat.run.step!r}", f"{nat.run.stop_time!r}", cat_lib, cat_guid]
+    roles = [(r, r.force.split(".", 1)[0]) for r in nat.pantographs]
+    for i, _ in enumerate(roles):
+        args += [str(cat_vr[f"F_contact_{i + 1}"]), str(cat_vr[f"z_wire_{i + 1}"])]
+    args.append("--")
+    for _, name in roles:
+        lib, guid, vr = libs[name]
+        args += [lib, guid, str(vr["z_wire"]), str(vr["F_contact"])]
+    runs = [json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout) for _ in range(2)]
+    best = min(runs, key=lambda r: r["wall_s"])
+    return {"step_s": nat.run.step, "simulated_s": nat.run.stop_time, **best}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="10 s of simulated time instead of the defaults")
@@ -234,7 +279,11 @@ def main() -> None:
         result["libcosim"] = lib
         result["libcosim_target"] = (f"{LIBCOSIM_SCENARIO} with native FMUs at least {LIBCOSIM_TARGET:g}x real time "
                                      f"in libcosim")
+        result["c_master"] = c_master_block(nat, Path(tmp) / "c_master")
         at_step = lib.get("native", {}).get(f"step_{sc.run.step:g}", {})
+        if "real_time_factor" in at_step and "real_time_factor" in result["c_master"]:
+            result["c_master"]["vs_libcosim"] = round(result["c_master"]["real_time_factor"] /
+                                                      at_step["real_time_factor"], 1)
         result["libcosim_met"] = (at_step["real_time_factor"] >= LIBCOSIM_TARGET
                                   if "real_time_factor" in at_step and "error" not in at_step else None)
     print(json.dumps(result, indent=2))

@@ -85,6 +85,9 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
             offsets = contact_offsets_of(self)
             if not (np.isfinite(self.speed) and self.speed > 0):
                 raise ValueError(f"parameter 'speed' must be > 0 m/s (got {self.speed:g})")
+            if self.speed >= cm.critical_speed(params):
+                raise ValueError(f"parameter 'speed' must be below the wave speed sqrt(T/mu) = "
+                                 f"{cm.critical_speed(params):.1f} m/s (got {self.speed:g})")
             if self.z0_file:
                 profile = cm.read_profile(self.z0_file)
             else:

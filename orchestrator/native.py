@@ -105,8 +105,9 @@ def _c_double(x: float) -> str:
 
 
 def _c_string(text: str) -> str:
-    return '"' + "".join(c if c.isalnum() or c in " .,:;-_+=/()[]{}<>#*&%$@!?'" else f"\\{ord(c):03o}"
-                         for c in text) + '"'
+    """A C string literal of ``text`` (UTF-8; anything but plain ASCII as octal escapes)."""
+    safe = set(b"abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789 .,:;-_+=/()[]{}<>#*&%$@!'")
+    return '"' + "".join(chr(b) if b in safe else f"\\{b:03o}" for b in text.encode("utf-8")) + '"'
 
 
 def _type_of(start) -> str:

@@ -325,6 +325,7 @@ def test_fig16_compares_on_one_definition_at_each_force_level(tmp_path):
     assert (tmp_path / "fig16.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_monolithic_runs_on_workers_give_the_in_process_numbers():
     """A monolithic run of Fig. 18 on the study runner's local workers gives the numbers of
     the same run in this process (a short one: L = 1200 m leaves 490 m to go)."""

@@ -174,6 +174,7 @@ def _run_profiled(fmu_dir, profiled_pantograph, harmonics: str, vk: float):
     return res
 
 
+@pytest.mark.slow
 def test_uniform_string_contact_force_harmonics(fmu_dir, profiled_pantograph):
     """The shipped ASM2 scenario's profile (harmonics 1-3, 7, 8, 14, 15 of the span) on the
     uniform_string preset (mesh 0.25 m), 300 km/h, iterative coupling at 1 ms, 13 s from the
@@ -270,6 +271,7 @@ def test_uniform_string_presag_contact_force_harmonics(fmu_dir):
 SEED8 = DATA / "seed_8spans.toml"
 
 
+@pytest.mark.slow
 def test_seed_sigma_converges_with_the_mesh(fmu_dir):
     """seed.toml on 8 spans (520 m), one Pantograph3Mass at 300 km/h from x = 20 m, iterative
     coupling at 1 ms, elements of 1, 0.5 and 0.25 m; sigma of the 20 Hz low-passed contact

@@ -173,7 +173,7 @@ def _check_receptances(fmu_dir, vk, L):
         assert np.all(np.abs(got - ref) < 1e-2 * np.abs(r11))
 
 
-@pytest.mark.parametrize("L", [25.0, 200.0])
+@pytest.mark.parametrize("L", [pytest.param(25.0, marks=pytest.mark.slow), 200.0])
 def test_fmu_receptance_matches_closed_form_300(fmu_dir, L):
     """1 % in magnitude, 0.01 rad in phase, 0.5-20 Hz (measured: ~1e-4)."""
     _check_receptances(fmu_dir, 300.0, L)

@@ -72,6 +72,7 @@ def test_iterative_coupling_refuses_an_fmu_without_state_in_one_line(foreign_fmu
         assert part in err
 
 
+@pytest.mark.slow
 def test_auto_coupling_runs_it_and_agrees_with_its_closed_form(foreign_fmus, tmp_path):
     """algorithm 'auto' at 0.4 ms: the catenary iterated around one step of the pantograph
     per communication step. Unit-less variables are taken in the other side's unit, and the

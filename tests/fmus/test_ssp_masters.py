@@ -63,7 +63,7 @@ def test_libcosim_runs_the_exported_archive_as_our_jacobi_does(tmp_path, fmu_dir
         assert np.ptp(a) > 10.0  # the force really varies (the parameters reached the FMUs)
 
 
-@pytest.mark.parametrize("name", ["asm2_single", "asm2_double"])
+@pytest.mark.parametrize("name", ["asm2_single", pytest.param("asm2_double", marks=pytest.mark.slow)])
 def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path, fmu_dir, name):
     """fmpy's simulate_ssp on the exported asm2_single archive. Its scheme differs from ours in
     three ways, so it is compared with the closed form, not with our runs: it sets no

@@ -94,7 +94,7 @@ def test_single_pantograph_matches_closed_form(tmp_path, fmu_dir):
     assert npz["time"].size == 5001 and np.all(np.diff(npz["time"]) > 0)
 
 
-@pytest.mark.parametrize("L", [25.0, 200.0])
+@pytest.mark.parametrize("L", [pytest.param(25.0, marks=pytest.mark.slow), 200.0])
 def test_two_pantographs_match_closed_form(tmp_path, fmu_dir, L):
     sc = load_scenario(DOUBLE).with_parameters({"catenary.L": L})
     res = run_scenario(sc, build_dir=fmu_dir, progress=False)

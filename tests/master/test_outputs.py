@@ -33,6 +33,7 @@ def _file_size_limit(size: int):
     return limit
 
 
+@pytest.mark.slow
 def test_a_write_that_fails_leaves_nothing_behind(tmp_path, fmu_dir):
     """Files limited to 1 MB, more than any file of the FMUs and less than the record of 200 s:
     one line naming the file and the cause, exit 2, no file of the run, no temporary one."""

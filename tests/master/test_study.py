@@ -101,6 +101,7 @@ values = [50000.0, -1.0]
         [r["pantograph.std_N"] for r in rows if r["status"] == "completed"]
 
 
+@pytest.mark.slow
 def test_random_cases_are_the_same_on_any_number_of_workers(tmp_path, fmu_dir):
     p = _study(tmp_path, RANDOM)
     cases = [c.values for c in load_study(p).cases()]
@@ -288,6 +289,7 @@ def test_an_ssp_archive_as_the_base(tmp_path, fmu_dir):
             (y["catenary.speed"], y["pantograph.std_N"], y["pantograph.max_N"])
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_local_processes_keeps_the_finished_cases(tmp_path, fmu_dir):
     """SIGINT to the command's whole process group (what Ctrl-C in a terminal does: the
     client and its 2 worker processes) once a case has finished: exit 130, no traceback, the

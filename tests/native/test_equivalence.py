@@ -6,7 +6,6 @@ bit-exact."""
 import numpy as np
 import pytest
 
-from orchestrator.native import export_native
 
 from .support import Driver
 

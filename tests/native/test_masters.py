@@ -122,7 +122,7 @@ def _ecos(ssp, sc, refs, h=STEP, n=N):
 @pytest.mark.parametrize("name", NAMES)
 def test_ecos_runs_the_native_archive_as_the_python_one(tmp_path, fmu_dir, native_dir, name):
     try:
-        import ecospy  # noqa: F401
+        import ecospy  # noqa: F401  (skip where it cannot load)
     except (ImportError, OSError) as exc:  # OSError: libtbb.so.12 missing
         pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
     sc = _scenario(name)
