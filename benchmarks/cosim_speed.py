@@ -33,6 +33,7 @@ import argparse
 import importlib
 import json
 import tempfile
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -226,6 +227,7 @@ def c_master_block(nat, out_dir: Path) -> dict:
     cc = shutil.which("cc")
     if cc is None or not sys.platform.startswith("linux"):
         return {"unavailable": "needs a C compiler and dlopen (Linux)"}
+    out_dir.mkdir(parents=True, exist_ok=True)
     exe = out_dir / "native_loop"
     subprocess.run([cc, "-std=c99", "-O2", f"-I{fmi_headers()[0].parent}", "-o", str(exe),
                     str(Path(__file__).with_name("native_loop.c")), "-ldl"], check=True)
@@ -279,7 +281,10 @@ def main() -> None:
         result["libcosim"] = lib
         result["libcosim_target"] = (f"{LIBCOSIM_SCENARIO} with native FMUs at least {LIBCOSIM_TARGET:g}x real time "
                                      f"in libcosim")
-        result["c_master"] = c_master_block(nat, Path(tmp) / "c_master")
+        try:
+            result["c_master"] = c_master_block(nat, Path(tmp) / "c_master")
+        except (OSError, subprocess.CalledProcessError, ValueError) as exc:  # the rest is kept
+            result["c_master"] = {"error": str(exc)}
         at_step = lib.get("native", {}).get(f"step_{sc.run.step:g}", {})
         if "real_time_factor" in at_step and "real_time_factor" in result["c_master"]:
             result["c_master"]["vs_libcosim"] = round(result["c_master"]["real_time_factor"] /

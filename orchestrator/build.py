@@ -23,7 +23,8 @@ from xml.etree import ElementTree as ET
 from pantograph_model.base import InputError
 
 __all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "resolve_fmus",
-           "source_files", "source_digest", "REPO_ROOT", "BASE_UNITS", "load_fmu_class"]
+           "source_files", "source_digest", "REPO_ROOT", "BASE_UNITS", "load_fmu_class",
+           "write_model_structure"]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 FMU_SRC = REPO_ROOT / "fmus"
@@ -102,6 +103,26 @@ def load_fmu_class(spec: FmuSpec):
     return getattr(mod, spec.name)
 
 
+def write_model_structure(ms, table, dependencies, index_of) -> None:
+    """Fill the ``ModelStructure`` element ``ms``: every output of ``table`` in ``Outputs``,
+    with the direct dependencies ``dependencies`` gives ({output: [variables]}; an output
+    it does not name depends on every input), and in ``InitialUnknowns``; ``index_of`` maps
+    a name to its 1-based position in ``ModelVariables``."""
+    outputs = [row[0] for row in table if row[1] == "output"]
+    out_el = ET.SubElement(ms, "Outputs")
+    for name in outputs:
+        deps = dependencies.get(name, None)
+        attrs = {"index": str(index_of[name])}
+        if deps is not None:
+            attrs["dependencies"] = " ".join(str(index_of[d]) for d in deps)
+            if deps:
+                attrs["dependenciesKind"] = " ".join("dependent" for _ in deps)
+        ET.SubElement(out_el, "Unknown", attrs)
+    init_el = ET.SubElement(ms, "InitialUnknowns")
+    for name in outputs:
+        ET.SubElement(init_el, "Unknown", {"index": str(index_of[name])})
+
+
 def complete_model_description(xml_text: bytes, table, dependencies) -> bytes:
     """Add units, UnitDefinitions, Outputs dependencies and InitialUnknowns to pythonfmu's XML."""
     root = ET.fromstring(xml_text)
@@ -129,19 +150,7 @@ def complete_model_description(xml_text: bytes, table, dependencies) -> bytes:
     ms = root.find("ModelStructure")
     for child in list(ms):
         ms.remove(child)
-    outputs = [row[0] for row in table if row[1] == "output"]
-    out_el = ET.SubElement(ms, "Outputs")
-    for name in outputs:
-        deps = dependencies.get(name, None)
-        attrs = {"index": str(index_of[name])}
-        if deps is not None:
-            attrs["dependencies"] = " ".join(str(index_of[d]) for d in deps)
-            if deps:
-                attrs["dependenciesKind"] = " ".join("dependent" for _ in deps)
-        ET.SubElement(out_el, "Unknown", attrs)
-    init_el = ET.SubElement(ms, "InitialUnknowns")
-    for name in outputs:
-        ET.SubElement(init_el, "Unknown", {"index": str(index_of[name])})
+    write_model_structure(ms, table, dependencies, index_of)
     for el in root.iter():  # drop pythonfmu's indentation so the pretty printer starts clean
         if el.text is not None and not el.text.strip():
             el.text = None

@@ -38,7 +38,7 @@ from xml.etree import ElementTree as ET
 
 from pantograph_model.base import InputError
 
-from .build import FMU_SPECS, FMU_SRC, BASE_UNITS, load_fmu_class, default_build_dir
+from .build import FMU_SPECS, FMU_SRC, BASE_UNITS, default_build_dir, load_fmu_class, write_model_structure
 
 __all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_build_dir", "native_sources", "compile_sources",
            "fmi_headers", "COMPILE_FLAGS"]
@@ -363,20 +363,7 @@ def _model_description(ex: NativeExport, sources: list[str]) -> bytes:
         if kind == "Real" and unit:
             tattrs["unit"] = unit
         ET.SubElement(sv, kind, tattrs)
-    ms = ET.SubElement(root, "ModelStructure")
-    outs = ET.SubElement(ms, "Outputs")
-    outputs = [row[0] for row in ex.table if row[1] == "output"]
-    for oname in outputs:
-        deps = ex.dependencies.get(oname)
-        attrs = {"index": str(index[oname])}
-        if deps is not None:
-            attrs["dependencies"] = " ".join(str(index[d]) for d in deps)
-            if deps:
-                attrs["dependenciesKind"] = " ".join("dependent" for _ in deps)
-        ET.SubElement(outs, "Unknown", attrs)
-    iu = ET.SubElement(ms, "InitialUnknowns")
-    for oname in outputs:
-        ET.SubElement(iu, "Unknown", {"index": str(index[oname])})
+    write_model_structure(ET.SubElement(root, "ModelStructure"), ex.table, ex.dependencies, index)
     return parseString(ET.tostring(root, "UTF-8")).toprettyxml(encoding="UTF-8", indent="  ")
 
 

@@ -5,6 +5,7 @@ libcosim's fixed-step algorithm is a Jacobi scheme that exchanges the connected 
 initialisation as our master does (see test_libcosim.py): the contact forces must agree to
 1e-9 of the largest (round-off of its step size given as a difference of doubles; measured
 about 1e-13 relative)."""
+import importlib
 import numpy as np
 import pytest
 
@@ -17,6 +18,7 @@ from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy._internal import get_last_error_message  # noqa: E402
 
 from orchestrator.build import REPO_ROOT, resolve_fmus  # noqa: E402
+from tests.helpers import ecos_run  # noqa: E402
 from orchestrator.run import run_scenario  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 from orchestrator.ssp import export_ssp  # noqa: E402
@@ -122,7 +124,7 @@ def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path
     from types import SimpleNamespace
 
     try:
-        from ecospy import EcosSimulation
+        importlib.import_module("ecospy")
     except (ImportError, OSError) as exc:  # OSError: libtbb.so.12 missing
         pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
     from orchestrator.apps.closed_form import compare
@@ -130,26 +132,11 @@ def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path
     sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=25.0)
     ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
     n = round(25.0 / h)
-    sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
-    for inst in sc.instances:  # the archive's parameter sets are not applied: set them by Ecos's API
-        for key, value in inst.parameters.items():
-            if isinstance(value, int) and not isinstance(value, bool):
-                sim.set_integer(f"{inst.name}::{key}", value)
-            elif isinstance(value, float):
-                sim.set_real(f"{inst.name}::{key}", value)
-    sim.init()
-    assert sim.get_real("catenary::speed") == pytest.approx(300 / 3.6)
     refs = sorted({x for role in sc.pantographs for x in (role.force, role.position)})
-    names = [x.replace(".", "::", 1) for x in refs]
-    data = np.empty((n + 1, len(refs)))
-    data[0] = [sim.get_real(x) for x in names]
-    for k in range(1, n + 1):
-        sim.step()
-        data[k] = [sim.get_real(x) for x in names]
-    sim.terminate()
-    sim.free()
+    data = ecos_run(ssp, sc, refs + ["catenary.speed"], h, n)
+    assert data["catenary.speed"][0] == pytest.approx(300 / 3.6)
     ran = sc.with_parameters({"catenary.z0_harmonics": "7:3.0,8:2.5"})  # the FMU's default: not set
-    res = SimpleNamespace(scenario=ran, time=h * np.arange(n + 1), data=dict(zip(refs, data.T)))
+    res = SimpleNamespace(scenario=ran, time=h * np.arange(n + 1), data={r: data[r] for r in refs})
     for role in sc.pantographs:
         _, got, ref, sig, sig_ref, _ = compare(res, None, t_start=10.0)[0][role.name]
         big = np.abs(ref) > 0.02 * np.abs(ref).max()

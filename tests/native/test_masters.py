@@ -11,6 +11,7 @@ pantographs, no parameter at all: they are set here through its API): the scenar
 the FMU's default height profile so that the pythonfmu FMUs, which rely on those settings,
 run the same line; the native FMUs carry every value fixed at export as a start value and
 would run the scenario's profile without them."""
+import importlib
 from types import SimpleNamespace
 
 import numpy as np
@@ -20,6 +21,8 @@ from orchestrator.build import resolve_fmus
 from orchestrator.native import native_scenario
 from orchestrator.run import run_scenario
 from orchestrator.ssp import export_ssp
+
+from tests.helpers import ecos_run
 
 from .conftest import SCENARIOS
 
@@ -98,37 +101,16 @@ def test_libcosim_runs_the_native_archive_as_the_python_one_and_as_our_master(tm
         _agree(ours.data[ref][1:], nat[ref], f"ours and libcosim {name} {ref}")
 
 
-def _ecos(ssp, sc, refs, h=STEP, n=N):
-    from ecospy import EcosSimulation
-    sim = EcosSimulation(ssp_path=str(ssp), step_size=h)
-    for inst in sc.instances:  # the parameters through Ecos's API (Strings it cannot set)
-        for key, value in inst.parameters.items():
-            if isinstance(value, int) and not isinstance(value, bool):
-                sim.set_integer(f"{inst.name}::{key}", value)
-            elif isinstance(value, float):
-                sim.set_real(f"{inst.name}::{key}", value)
-    sim.init()
-    names = [x.replace(".", "::", 1) for x in refs]
-    data = np.empty((n + 1, len(refs)))
-    data[0] = [sim.get_real(x) for x in names]
-    for k in range(1, n + 1):
-        sim.step()
-        data[k] = [sim.get_real(x) for x in names]
-    sim.terminate()
-    sim.free()
-    return dict(zip(refs, data.T))
-
-
 @pytest.mark.parametrize("name", NAMES)
 def test_ecos_runs_the_native_archive_as_the_python_one(tmp_path, fmu_dir, native_dir, name):
     try:
-        import ecospy  # noqa: F401  (skip where it cannot load)
+        importlib.import_module("ecospy")
     except (ImportError, OSError) as exc:  # OSError: libtbb.so.12 missing
         pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
     sc = _scenario(name)
     py_ssp, nat_ssp, _ = _archives(tmp_path, fmu_dir, native_dir, sc)
     refs = [r.force for r in sc.pantographs]
-    py, nat = _ecos(py_ssp, sc, refs), _ecos(nat_ssp, sc, refs)
+    py, nat = ecos_run(py_ssp, sc, refs, STEP, N), ecos_run(nat_ssp, sc, refs, STEP, N)
     for ref in refs:
         _agree(py[ref], nat[ref], f"Ecos {name} {ref}")
 
