@@ -124,7 +124,7 @@ int main(int argc, char **argv) {
     for (i = 0; i < n; ++i) pan[i].get(pan[i].c, &pf[i], 1, &F[i]);
     printf("{\"steps\": %d, \"wall_s\": %.6f, \"us_per_step\": %.3f, \"real_time_factor\": %.1f, \"last_forces_N\": [",
            steps, wall, 1e6 * wall / steps, steps * h / wall);
-    for (i = 0; i < n; ++i) printf("%s%.6f", i ? ", " : "", F[i]);
+    for (i = 0; i < n; ++i) printf("%s%.17g", i ? ", " : "", F[i]);
     printf("]}\n");
     for (i = 0; i < n; ++i) pan[i].free_(pan[i].c);
     cat.free_(cat.c);

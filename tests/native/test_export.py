@@ -45,8 +45,8 @@ def test_the_same_variables_as_the_pythonfmu_fmus(fmu_dir, native_single, native
     pairs = [(fmu_dir / "CatenaryASM2.fmu", _catenary(native_single))] + \
         [(fmu_dir / f"{n}.fmu", p) for n, p in native_pantographs.items()]
     for py, nat in pairs:
-        a = {v.name: (v.type, v.causality, v.variability, v.unit) for v in read_model_description(str(py)).modelVariables}
-        b = {v.name: (v.type, v.causality, v.variability, v.unit) for v in read_model_description(str(nat)).modelVariables}
+        a, b = ({v.name: (v.type, v.causality, v.variability, v.unit)
+                 for v in read_model_description(str(f)).modelVariables} for f in (py, nat))
         assert a == b, sorted(set(a.items()) ^ set(b.items()))[:5]
 
 
