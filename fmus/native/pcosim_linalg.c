@@ -232,6 +232,25 @@ static void lincomb(int n, double *X, int terms, const double *const *P, const d
         X[i * n + i] += d;
 }
 
+/* out = X^6 (c12 X^6 + c10 X^4 + c8 X^2) + c6 X^6 + c4 X^4 + c2 X^2 + c0 I, with c = the
+ * coefficients from c[0] by twos (c[0], c[2], ..., c[12]), P = (X^6, X^4, X^2); tmp scratch. */
+static void pade13_half(int n, const double *const *P, const double *c, double *tmp, double *out)
+{
+    size_t k, nn = (size_t)n * n;
+    double c3[3];
+    c3[0] = c[12];
+    c3[1] = c[10];
+    c3[2] = c[8];
+    lincomb(n, tmp, 3, P, c3, 0.0);
+    pc_matmul(n, n, n, P[0], tmp, out);
+    c3[0] = c[6];
+    c3[1] = c[4];
+    c3[2] = c[2];
+    lincomb(n, tmp, 3, P, c3, c[0]);
+    for (k = 0; k < nn; ++k)
+        out[k] += tmp[k];
+}
+
 static void fill_nan(int n, double *E)
 {
     size_t i, nn = (size_t)n * n;
@@ -295,7 +314,6 @@ static int expm_core(int n, const double *A, double *E, double *work, int *piv)
         double f = frexp(nrm / PC_THETA13, &e); /* nrm / theta13 = f 2^e, f in [0.5, 1) */
         const double *b = pade13;
         const double *P3[3];
-        double c3[3];
         s = (f == 0.5) ? e - 1 : e;
         if (s < 0)
             s = 0;
@@ -308,31 +326,11 @@ static int expm_core(int n, const double *A, double *E, double *work, int *piv)
         P3[1] = W1;
         P3[2] = W0;
         /* U = X [X^6 (b13 X^6 + b11 X^4 + b9 X^2) + b7 X^6 + b5 X^4 + b3 X^2 + b1 I] */
-        c3[0] = b[13];
-        c3[1] = b[11];
-        c3[2] = b[9];
-        lincomb(n, V, 3, P3, c3, 0.0);
-        pc_matmul(n, n, n, W2, V, U);
-        c3[0] = b[7];
-        c3[1] = b[5];
-        c3[2] = b[3];
-        lincomb(n, V, 3, P3, c3, b[1]);
-        for (k = 0; k < nn; ++k)
-            U[k] += V[k];
+        pade13_half(n, P3, b + 1, V, U);
         pc_matmul(n, n, n, W3, U, T);
         memcpy(U, T, nn * sizeof(double));
         /* V = X^6 (b12 X^6 + b10 X^4 + b8 X^2) + b6 X^6 + b4 X^4 + b2 X^2 + b0 I */
-        c3[0] = b[12];
-        c3[1] = b[10];
-        c3[2] = b[8];
-        lincomb(n, T, 3, P3, c3, 0.0);
-        pc_matmul(n, n, n, W2, T, V);
-        c3[0] = b[6];
-        c3[1] = b[4];
-        c3[2] = b[2];
-        lincomb(n, T, 3, P3, c3, b[0]);
-        for (k = 0; k < nn; ++k)
-            V[k] += T[k];
+        pade13_half(n, P3, b, T, V);
     }
     /* r = (V - U)^-1 (V + U) */
     for (k = 0; k < nn; ++k) {
