@@ -36,7 +36,7 @@ def run_case(design: str, spans: int, mesh: float, dynamics: bool) -> dict:
     from catenary_model.fe import FEDynamics, assemble, design_from_dict, initial_configuration
     from catenary_model.fe.design import DESIGN_DIR, PRESETS, estimated_dofs
     from catenary_model.fe.elements import line_mesh
-    from pantograph_model.base import read_toml
+    from pcosim_base import read_toml
 
     path = DESIGN_DIR / f"{design}.toml" if design in PRESETS else design
     base_rss = _rss_mib()

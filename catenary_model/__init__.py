@@ -17,7 +17,7 @@ xi = x - v t, pantograph i runs at x = v t + d_i (:mod:`catenary_model.contacts`
 leads, point N trails at x = v t; two pantographs: point 1 at v t + L), a contact force
 F > 0 pushes the wire up.
 """
-from pantograph_model.base import InputError, ParameterError
+from pcosim_base import InputError, ParameterError
 
 from . import analytic, fe, realization
 from .analytic import (ASM1Parameters, ASM2Parameters, SEED_ASM2, support_stiffness_from_vertical_stiffness,

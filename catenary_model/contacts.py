@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 
 __all__ = ["check_offsets", "contact_offsets", "parse_offsets"]
 

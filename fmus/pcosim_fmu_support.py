@@ -161,7 +161,7 @@ CATENARY_POINT_OUTPUTS = tuple(f"{name}_{i}" for name in ("z_wire", "x", "w") fo
 
 
 def _catenary_derivatives():
-    from pantograph_model.stepping import step_derivative_name
+    from pcosim_base.stepping import step_derivative_name
     ports = range(1, MAX_PANTOGRAPHS + 1)
     return [(step_derivative_name(f"z_wire_{i}", f"F_contact_{j}"), i - 1, j - 1) for i in ports for j in ports]
 
@@ -761,7 +761,7 @@ from pythonfmu import Fmi2Slave  # noqa: E402
 
 
 def _pantograph_derivatives():
-    from pantograph_model.stepping import step_derivative_name
+    from pcosim_base.stepping import step_derivative_name
     return [(step_derivative_name(out, "z_wire"), i, 0) for i, out in enumerate(("F_contact", "z_head"))]
 
 

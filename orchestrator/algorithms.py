@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 __all__ = ["Algorithm", "Jacobi", "GaussSeidel", "Iterative", "Auto", "Adaptive", "ALGORITHMS", "make_algorithm",
            "ROUNDING_FLOOR", "INPUT_INTERPOLATION", "ACCELERATIONS", "REUSE_STEPS"]
@@ -96,7 +96,7 @@ ROUNDING_FLOOR = 1e-12
 #: How an iteration of strong coupling updates the torn inputs (the scenario's
 #: ``[run] acceleration``): "jacobian" a Newton step with the interface Jacobian composed from
 #: the FMUs' step derivatives (outputs named d<output>_d<input>,
-#: :func:`~pantograph_model.stepping.step_derivative_name`); "iqn-ils" interface quasi-Newton
+#: :func:`~pcosim_base.stepping.step_derivative_name`); "iqn-ils" interface quasi-Newton
 #: with least squares over the residuals of this step's and the last REUSE_STEPS steps'
 #: iterations; "aitken" Aitken's dynamic relaxation; "auto" the Jacobian where every FMU in
 #: the loop gives its step derivatives, else IQN-ILS.
@@ -206,7 +206,7 @@ class Iterative(Algorithm):
             self._mode = "aitken" if self.acceleration == "aitken" else (
                 "iqn-ils" if self.acceleration == "iqn-ils" else "jacobian")
             return
-        from pantograph_model.stepping import step_derivative_name
+        from pcosim_base.stepping import step_derivative_name
         missing = ""
         getters = {}
         for node, slots, index in self._plan:

@@ -20,7 +20,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 __all__ = ["FMU_SPECS", "FmuSpec", "build_fmus", "build_fmu", "default_build_dir", "resolve_fmus",
            "source_files", "source_digest", "REPO_ROOT", "BASE_UNITS", "load_fmu_class",
@@ -39,12 +39,12 @@ class FmuSpec:
 
 
 FMU_SPECS = {
-    "Pantograph3Mass": FmuSpec("Pantograph3Mass", "pcosim_pantograph3mass.py", ("pantograph_model",)),
-    "Pantograph2Mass": FmuSpec("Pantograph2Mass", "pcosim_pantograph2mass.py", ("pantograph_model",)),
+    "Pantograph3Mass": FmuSpec("Pantograph3Mass", "pcosim_pantograph3mass.py", ("pcosim_base", "pantograph_model")),
+    "Pantograph2Mass": FmuSpec("Pantograph2Mass", "pcosim_pantograph2mass.py", ("pcosim_base", "pantograph_model")),
     "CatenaryASM2": FmuSpec("CatenaryASM2", "pcosim_catenary_asm2.py",
-                            ("catenary_model", "pantograph_model")),
+                            ("pcosim_base", "catenary_model", "pantograph_model")),
     "CatenaryFE": FmuSpec("CatenaryFE", "pcosim_catenary_fe.py",
-                          ("catenary_model", "pantograph_model")),
+                          ("pcosim_base", "catenary_model", "pantograph_model")),
 }
 
 #: base-unit exponents (kg, m, s) of the units the FMUs use

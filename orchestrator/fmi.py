@@ -17,7 +17,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE, fmi2FMUstate, fmi2Real, fmi2ValueReference)
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 __all__ = ["FmuError", "FmuRefusedError", "Variable", "UnitDefinition", "FmuInstance", "model_info",
            "unit_definitions"]

@@ -36,7 +36,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from .build import FMU_SPECS, FMU_SRC, BASE_UNITS, default_build_dir, load_fmu_class, write_model_structure
 

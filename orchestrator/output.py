@@ -16,7 +16,7 @@ import os
 from pathlib import Path
 from typing import Callable
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 __all__ = ["OutputError", "OutputFolder", "make_folder"]
 

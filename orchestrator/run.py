@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from .accuracy import NOMINAL_ORDER, estimate, force_measures
 from .algorithms import Adaptive, Iterative, make_algorithm

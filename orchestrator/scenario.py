@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from pantograph_model import PantographParameters
-from pantograph_model.base import InputError, read_toml
+from pcosim_base import InputError, read_toml
 
 from .algorithms import ACCELERATIONS, ALGORITHMS
 from .fmi import model_info, unit_definitions

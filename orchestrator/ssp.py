@@ -23,7 +23,7 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from .fmi import model_info, unit_definitions
 from .output import make_folder

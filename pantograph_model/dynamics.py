@@ -14,7 +14,7 @@ from scipy.linalg import expm
 
 from .lumped import LumpedPantograph
 from .parameters import PantographParameters
-from .stepping import StepError, TimeStepper
+from pcosim_base.stepping import StepError, TimeStepper
 
 __all__ = ["PantographDynamics"]
 
@@ -30,7 +30,7 @@ class PantographDynamics(TimeStepper):
     z_wire0 : float
         First wire height [m]: the head starts in static contact with it.
     hold : {"zoh", "foh"}
-        How the wire height is held over a step (see :data:`~pantograph_model.stepping.HOLD_MODES`).
+        How the wire height is held over a step (see :data:`~pcosim_base.stepping.HOLD_MODES`).
     """
 
     input_names = ("z_wire",)

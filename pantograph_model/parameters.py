@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .base import ParameterError, read_toml, require, require_in_range
+from pcosim_base import ParameterError, read_toml, require, require_in_range
 
 __all__ = ["PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT", "MAX_STATIC_UPLIFT"]
 

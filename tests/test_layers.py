@@ -7,17 +7,18 @@ from pathlib import Path
 
 from orchestrator.build import REPO_ROOT
 
-PACKAGES = ("pantograph_model", "catenary_model", "orchestrator")
+PACKAGES = ("pcosim_base", "pantograph_model", "catenary_model", "orchestrator")
 #: what each layer may import, of pcosim's packages and the FMI libraries
 ALLOWED = {
-    "pantograph_model": {"pantograph_model"},
-    "catenary_model": {"pantograph_model", "catenary_model"},
-    "orchestrator": {"pantograph_model", "orchestrator", "fmpy", "pythonfmu"},
-    "orchestrator.evaluation": {"pantograph_model", "catenary_model", "orchestrator"},
-    "orchestrator.apps": {"pantograph_model", "catenary_model", "orchestrator", "orchestrator.apps", "fmpy",
-                          "pythonfmu"},
+    "pcosim_base": {"pcosim_base"},
+    "pantograph_model": {"pcosim_base", "pantograph_model"},
+    "catenary_model": {"pcosim_base", "pantograph_model", "catenary_model"},
+    "orchestrator": {"pcosim_base", "pantograph_model", "orchestrator", "fmpy", "pythonfmu"},
+    "orchestrator.evaluation": {"pcosim_base", "pantograph_model", "catenary_model", "orchestrator"},
+    "orchestrator.apps": {"pcosim_base", "pantograph_model", "catenary_model", "orchestrator", "orchestrator.apps",
+                          "fmpy", "pythonfmu"},
 }
-WATCHED = {"pantograph_model", "catenary_model", "orchestrator", "fmpy", "pythonfmu", "libcosimpy"}
+WATCHED = {"pcosim_base", "pantograph_model", "catenary_model", "orchestrator", "fmpy", "pythonfmu", "libcosimpy"}
 
 
 def _modules():

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 from .parameters import ASM1Parameters, ASM2Parameters
 
 __all__ = ["dispersion_coefficients", "Poles", "poles", "labelled_poles", "asm1_poles"]

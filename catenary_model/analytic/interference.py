@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantograph_model.base import require_positive
+from pcosim_base import require_positive
 from ..contacts import check_offsets
 from .dispersion import StringParameters, dispersion_coefficients, labelled_poles, poles
 from .receptance import H11 as _H11

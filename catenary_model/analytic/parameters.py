@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_nonnegative, require_positive
+from pcosim_base import ParameterError, require_nonnegative, require_positive
 
 __all__ = [
     "ASM1Parameters",

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_positive
+from pcosim_base import ParameterError, require_positive
 
 __all__ = ["ProfileError", "HeightProfile", "read_profile", "write_profile", "harmonic_profile", "harmonic_samples",
            "parse_harmonic", "parse_harmonics", "MAX_HARMONIC", "MAX_PROFILE_SAMPLES", "MAX_PROFILE_BYTES",

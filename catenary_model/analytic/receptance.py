@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 from .dispersion import Poles, StringParameters, poles
 
 __all__ = ["residue_sum", "displacement", "H11", "H12", "H21", "receptances"]

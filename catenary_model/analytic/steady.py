@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_positive
+from pcosim_base import ParameterError, require_positive
 
 from ..contacts import check_offsets
 from .dispersion import StringParameters, poles

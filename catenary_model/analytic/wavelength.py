@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import least_squares
 
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 from .dispersion import StringParameters, dispersion_coefficients
 
 __all__ = ["wavelength_v0", "fit_density"]

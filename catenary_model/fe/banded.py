@@ -11,7 +11,7 @@ from scipy.linalg import cholesky_banded
 from scipy.linalg.blas import dtbsv
 from scipy.linalg.lapack import dpbtrs
 
-from pantograph_model.stepping import StepError
+from pcosim_base.stepping import StepError
 
 __all__ = ["BandedCholesky"]
 

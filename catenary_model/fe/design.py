@@ -15,7 +15,7 @@ import numbers
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from pantograph_model.base import ParameterError, read_toml
+from pcosim_base import ParameterError, read_toml
 
 from .elements import element_count
 

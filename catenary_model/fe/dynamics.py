@@ -24,9 +24,9 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from pantograph_model.base import ParameterError, require_in_range, require_positive
+from pcosim_base import ParameterError, require_in_range, require_positive
 from pantograph_model.parameters import MAX_STATIC_UPLIFT
-from pantograph_model.stepping import StepError, TimeStepper
+from pcosim_base.stepping import StepError, TimeStepper
 
 from .assembly import FEModel
 from .banded import BandedCholesky

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 
 __all__ = ["hermite", "interpolate", "beam_stiffness", "beam_mass", "beam_load", "line_mesh",
            "LineMesh", "mesh_lines", "node_index", "subdivisions", "element_count", "element_triplets",

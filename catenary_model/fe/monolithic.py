@@ -22,7 +22,7 @@ import numpy as np
 
 from pantograph_model.lumped import LumpedPantograph
 from pantograph_model.parameters import PantographParameters
-from pantograph_model.stepping import StepError, TimeStepper
+from pcosim_base.stepping import StepError, TimeStepper
 
 from .assembly import FEModel
 from .dynamics import FEDynamics

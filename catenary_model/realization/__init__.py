@@ -3,7 +3,7 @@
 :mod:`.vectfit` fits rational models to frequency responses; :mod:`.fit` fits each
 moving-frame receptance as a rational model times a transport delay and measures its
 error; :mod:`.stepper` steps the fitted poles exactly (:class:`ASM2Realization`, a
-:class:`~pantograph_model.stepping.TimeStepper`).
+:class:`~pcosim_base.stepping.TimeStepper`).
 """
 from .fit import ReceptanceFit, clear_fit_cache, fit_receptance, resonance_frequency_hz
 from .stepper import ASM2Realization

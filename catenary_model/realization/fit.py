@@ -17,7 +17,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_in_range, require_nonnegative
+from pcosim_base import ParameterError, require_in_range, require_nonnegative
 
 from ..analytic.parameters import ASM2Parameters, critical_speed
 from ..analytic.receptance import receptances

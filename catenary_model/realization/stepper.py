@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantograph_model.base import ParameterError, require_in_range, require_positive
+from pcosim_base import ParameterError, require_in_range, require_positive
 from pantograph_model.parameters import MAX_STATIC_UPLIFT
-from pantograph_model.stepping import TimeStepper
+from pcosim_base.stepping import TimeStepper
 
 from ..analytic.parameters import ASM2Parameters
 from ..contacts import check_offsets

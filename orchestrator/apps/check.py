@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 __all__ = ["cmd_check", "read_block", "format_block"]
 

@@ -14,7 +14,7 @@ The parser and the dispatch to the applications:
     pcosim fe static --design D --out DIR      initial configuration and k_z of a catenary design
     pcosim paper --out DIR                     the seed paper's FE figures beside ASM2
 
-Bad input (any :class:`~pantograph_model.base.InputError`) ends with a one-line message
+Bad input (any :class:`~pcosim_base.InputError`) ends with a one-line message
 naming the parameter, its value and the valid range, and exit status 2; any other error is
 a bug: its traceback is printed and the exit status is 1.
 """
@@ -30,7 +30,7 @@ import numpy as np
 from catenary_model.analytic import SEED_ASM2
 from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from ..algorithms import ALGORITHMS
 

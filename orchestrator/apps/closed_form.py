@@ -7,7 +7,7 @@ import numpy as np
 import catenary_model as cm
 from catenary_model.contacts import contact_offsets
 from pantograph_model import LumpedPantograph, PantographParameters
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from ..build import resolve_fmus
 from ..evaluation.closed_form import NotApplicable, closed_form_model

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 __all__ = ["out_dir", "cx"]
 

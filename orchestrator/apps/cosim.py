@@ -5,7 +5,7 @@ import signal
 import sys
 from pathlib import Path
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from ..build import REPO_ROOT, build_fmus, resolve_fmus
 from ..run import run_scenario

@@ -11,7 +11,7 @@ __all__ = ["cmd_study", "check_workers"]
 
 def check_workers(a) -> None:
     """Refuse --jobs, --dask-local and --scheduler that cannot be used together or at all."""
-    from pantograph_model.base import InputError
+    from pcosim_base import InputError
     if a.jobs < 1:
         raise InputError(f"--jobs must be an integer >= 1 (got {a.jobs})")
     if a.dask_local is not None and a.dask_local < 1:

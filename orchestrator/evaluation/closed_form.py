@@ -20,7 +20,7 @@ import catenary_model as cm
 from catenary_model.contacts import contact_offsets
 from catenary_model.realization.fit import resonance_frequency_hz
 from pantograph_model import LumpedPantograph, PantographParameters
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from ..fmi import model_info
 from ..stats import en50317_statistics, filter_gain, harmonic_std, harmonics_of_record, uniform

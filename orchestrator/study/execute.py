@@ -92,7 +92,7 @@ def _materialise(ref: str, blobs, root: Path) -> str:
 
 def run_task(task: dict, blobs: dict) -> dict:
     """Run one case on this worker; never raises for the case's own failures."""
-    from pantograph_model.base import InputError
+    from pcosim_base import InputError
 
     from ..run import run_scenario
     from ..scenario import parse_scenario
@@ -267,14 +267,14 @@ class DaskExecutor(Executor):
         try:
             from distributed import Client, LocalCluster
         except ImportError:  # pragma: no cover - dask is a dependency
-            from pantograph_model.base import InputError
+            from pcosim_base import InputError
             raise InputError("Dask is not installed: pip install 'dask[distributed]'") from None
         self._cluster = None
         if scheduler:
             try:
                 self.client = Client(scheduler, timeout="20s")
             except OSError as exc:
-                from pantograph_model.base import InputError
+                from pcosim_base import InputError
                 raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answers there ({exc})") from None
         else:
             import dask

@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from ..build import resolve_fmus, source_digest
 from ..output import OutputFolder

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pantograph_model.base import InputError, read_toml
+from pcosim_base import InputError, read_toml
 
 from ..scenario import Scenario
 from ..ssp import load_system

@@ -214,7 +214,7 @@ def test_every_user_error_type_derives_from_input_error():
     from catenary_model.fe import DesignError
     from orchestrator.fmi import FmuRefusedError
     from orchestrator.scenario import ScenarioError
-    import pantograph_model as pm
+    import pcosim_base as pm
 
     for err in (cm.ParameterError, cm.ProfileError, DesignError, ScenarioError, FmuRefusedError, pm.ParameterError):
         assert issubclass(err, cm.InputError), err

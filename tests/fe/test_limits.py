@@ -13,7 +13,7 @@ from catenary_model.fe.design import (DESIGN_DIR, MAX_DOFS, MAX_SPANS, DesignErr
                                       design_from_dict, estimated_dofs)
 from catenary_model.fe.elements import line_mesh, mesh_lines
 from catenary_model.fe.statics import TensionedBeam, stitch_wires
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 
 
 def _seed_dict(**changes):

@@ -197,7 +197,7 @@ def test_parameters_of_every_fmi2_type_are_set_with_type_checks(native_fmu, tmp_
     """Real, Integer, Boolean, String and Enumeration (by item name or value) from the
     scenario; a value of the wrong type, or no item of the enumeration, is refused in one line."""
     from orchestrator.run import run_scenario
-    from pantograph_model.base import InputError
+    from pcosim_base import InputError
 
     sc = load_scenario(_scenario(tmp_path, native_fmu)).with_run(stop_time=0.2)
     good = {"pantograph.m1": 7.2, "pantograph.substeps": 20, "pantograph.integrator": "heun",

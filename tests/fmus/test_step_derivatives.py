@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from orchestrator.fmi import FmuInstance
-from pantograph_model.stepping import step_derivative_name
+from pcosim_base.stepping import step_derivative_name
 
 H = 1e-3
 REL = 1e-6

@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 
 from orchestrator.build import REPO_ROOT
 from orchestrator.native import COMPILE_FLAGS, export_native
-from pantograph_model.base import InputError
+from pcosim_base import InputError
 
 from .support import Driver
 

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from pantograph_model import LumpedPantograph, ParameterError, PantographParameters
+from pantograph_model import LumpedPantograph, PantographParameters
+from pcosim_base import ParameterError
 
 SEED = LumpedPantograph()
 

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Callable
 
 from catenary_model.fe import DEFAULT_MESH_SIZE, check_mesh_size
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 
 from ...stats import harmonics_of_record
 from .dynamic import paper_dynamic

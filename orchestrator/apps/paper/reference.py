@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 
 __all__ = ["PAPER", "FIT_RANGES_HZ", "DYNAMIC", "SCENARIO", "JOBS_RANGE", "check_row", "rel_ok",
            "check_jobs", "pearson", "jsonable"]

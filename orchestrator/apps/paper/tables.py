@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from catenary_model.fe import check_mesh_size
-from pantograph_model.base import ParameterError
+from pcosim_base import ParameterError
 
 from ..common import out_dir
 from ..study import check_workers

@@ -4,8 +4,7 @@ Catenary realisations, finite elements and pantographs all derive from :class:`T
 the constructor validates everything, :meth:`TimeStepper.step` (in the base class) checks the
 step and the inputs, owns time and status and calls the subclass's ``_step_impl``. State
 save/restore covers the whole internal state (used by iterative coupling and FMU state).
-It lives in ``pantograph_model``, the base layer: that package is the root of the dependency graph
-(``catenary_model`` imports it, never the reverse).
+It lives in the base layer, below both models.
 """
 from __future__ import annotations
 

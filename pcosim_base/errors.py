@@ -1,5 +1,4 @@
-"""The base layer every pcosim package builds on: the user-error types, the checks that
-raise them and the TOML reader.
+"""The user-error types and the range checks that raise them.
 
 :class:`InputError` is the one base class of every error that the input causes (a scenario,
 a design, a profile, a parameter, an FMU refusing its parameters); the command line reports
@@ -8,11 +7,9 @@ exactly those as one line with exit status 2. Everything else is a bug.
 from __future__ import annotations
 
 import math
-import tomllib
-from pathlib import Path
 
 __all__ = ["InputError", "ParameterError", "require_finite", "require_positive", "require_nonnegative",
-           "require", "read_toml"]
+           "require_in_range", "require"]
 
 
 class InputError(ValueError):
@@ -63,19 +60,3 @@ def require_in_range(name: str, value: float, low: float, high: float, unit: str
 def require(name: str, value: float, *, positive: bool) -> float:
     """:func:`require_positive` (``positive``) or :func:`require_nonnegative`."""
     return require_positive(name, value) if positive else require_nonnegative(name, value)
-
-
-def read_toml(path, what: str, error: type[InputError] = InputError) -> dict:
-    """Parse a TOML file; a missing, unreadable or malformed file raises ``error`` with a
-    one-line message naming ``what`` it is ("scenario file", "design file", ...)."""
-    p = Path(path)
-    try:
-        return tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise error(f"{what} '{p}' does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error(f"{what} '{p}' cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{what} '{p}' is not valid TOML: {exc}") from None
-    except RecursionError:
-        raise error(f"{what} '{p}' is nested too deeply to be read") from None
