@@ -25,9 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.accuracy import HARMONIC_SHARE, force_measures
-from orchestrator.build import REPO_ROOT, build_fmus
+from orchestrator.build import build_fmus
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+from orchestrator.shipped import SCENARIO_DIR
 
 TARGET = 0.01  # relative error of the largest harmonics
 ADAPTIVE_GRID_DIVISOR = 4  # an adaptive record is compared on a grid of the smallest fixed step / this
@@ -68,7 +69,7 @@ def run_case(name: str, fmu_dir: Path, quick: bool) -> dict:
     stop, start, span, ref_step, steps, tols = CASES[name]
     if quick:
         steps, tols = steps[::2], tols[::2]
-    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=stop, error_estimate=False)
+    sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(stop_time=stop, error_estimate=False)
     sc = sc.with_evaluation(start=start, end=None, span_length=span)
     grid = max(min(steps) / ADAPTIVE_GRID_DIVISOR, ref_step)
 

@@ -26,13 +26,13 @@ import json, sys, time
 from contextlib import nullcontext
 from dataclasses import replace
 import orchestrator.run as run_module
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.scenario import load_scenario
 if sys.argv[1] == "default":
     run_module.blas_threads = nullcontext  # the library's own thread count
 out = {}
 for name, stop in (("fe_single", 3.0), ("asm2_single", 20.0)):
-    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=stop)
+    sc = load_scenario(name).with_run(stop_time=stop)
     sc = replace(sc, evaluation=replace(sc.evaluation, start=0.5, end=stop - 0.5))
     best = float("inf")
     for _ in range(int(sys.argv[2])):

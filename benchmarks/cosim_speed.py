@@ -39,12 +39,13 @@ import time
 from pathlib import Path
 
 from catenary_model.realization import clear_fit_cache
-from orchestrator.build import REPO_ROOT, build_fmus, resolve_fmus
+from orchestrator.build import build_fmus, resolve_fmus
 from orchestrator.fmi import FmuInstance
 from orchestrator.native import export_native, native_scenario
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
 from orchestrator.ssp import export_ssp
+from orchestrator.shipped import SCENARIO_DIR
 
 #: The FMUs whose calls are timed: name, parameters, inputs and their values, outputs.
 CALL_CASES = (
@@ -267,7 +268,7 @@ def main() -> None:
                   "fmu_calls_native": {**native_calls, "speedup": speedups(python_calls, native_calls)}}
         scenarios = {}
         for name in ("asm2_single", "asm2_double"):
-            sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml")
+            sc = load_scenario(SCENARIO_DIR / f"{name}.toml")
             sc = sc.with_run(error_estimate=False)
             if args.quick:
                 sc = sc.with_run(stop_time=10.0)

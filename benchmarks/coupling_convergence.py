@@ -24,11 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.accuracy import force_measures
-from orchestrator.build import REPO_ROOT, build_fmus
+from orchestrator.build import build_fmus
 from orchestrator.run import run_scenario
 from orchestrator.apps.closed_form import compare
 from orchestrator.plots import pyplot
 from orchestrator.scenario import load_scenario
+from orchestrator.shipped import SCENARIO_DIR
 
 STEPS = [0.004, 0.002, 0.001, 0.0005, 0.00025]
 ALGORITHMS = ["jacobi", "gauss-seidel", "iterative"]
@@ -80,7 +81,7 @@ def main() -> None:
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    sc0 = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_run(stop_time=args.stop_time)
+    sc0 = load_scenario(SCENARIO_DIR / "asm2_single.toml").with_run(stop_time=args.stop_time)
     span = float(sc0.instance("catenary").parameters.get("span_length", 65.0))
     sc0 = sc0.with_evaluation(start=args.start, span_length=span)
     with tempfile.TemporaryDirectory() as tmp:

@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from catenary_model import max_mean_contact_force
+from orchestrator.shipped import SCENARIO_DIR
 
 V = 300 / 3.6  # m/s
 F_M = float(max_mean_contact_force(300.0))  # N, Eq. 41
@@ -69,13 +70,13 @@ def case_solve(mesh: float, quick: bool) -> dict:
 
 def case_cosim(mesh: float, quick: bool, n_pan: int) -> dict:
     from catenary_model.fe import load_design
-    from orchestrator.build import REPO_ROOT, build_fmus
+    from orchestrator.build import build_fmus
     from orchestrator.run import run_scenario
     from orchestrator.scenario import load_scenario
     fmu_dir = build_fmus(log=lambda *a, **k: None)["CatenaryFE"].parent
     x0, T = _span(n_pan, quick, load_design("seed").length)
     name = "fe_single.toml" if n_pan == 1 else "fe_double.toml"
-    sc = load_scenario(REPO_ROOT / "scenarios" / name)
+    sc = load_scenario(SCENARIO_DIR / name)
     params = {"catenary.mesh_size": mesh, "catenary.x_start": x0, "catenary.F_mean": F_M}
     for p in sc.pantographs:
         params[f"{p.name}.F_static"] = F_M

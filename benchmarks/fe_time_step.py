@@ -20,10 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
-from orchestrator.build import REPO_ROOT, build_fmus
+from orchestrator.build import build_fmus
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
 from orchestrator.stats import harmonics_of_record, lowpass
+from orchestrator.shipped import SCENARIO_DIR
 
 REFERENCE_STEP = 0.001
 LIMIT = 1e-3  # relative change from the 1 ms run that a larger step may cause
@@ -49,7 +50,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="6 s of simulated time")
     args = ap.parse_args()
     steps = sorted({float(s) for s in args.steps.split(",")} | {REFERENCE_STEP}, reverse=True)
-    sc0 = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc0 = load_scenario(SCENARIO_DIR / "fe_single.toml")
     if args.quick:
         sc0 = sc0.with_run(stop_time=6.0).with_evaluation(start=2.0, end=6.0)
     runs = {}

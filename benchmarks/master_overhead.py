@@ -27,7 +27,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -38,28 +37,32 @@ STEP_NS = 1_000_000
 REPEAT = 3
 
 HERE = Path(__file__).resolve().parent
-REPO = HERE.parent
 FMU_SCRIPTS = {"source": ("PcosimBenchSource", HERE / "trivial_fmus" / "pcosim_bench_source.py"),
                "sink": ("PcosimBenchSink", HERE / "trivial_fmus" / "pcosim_bench_sink.py")}
-SUPPORT = REPO / "fmus" / "pcosim_fmu_support.py"  # pin_globals (pythonfmu 0.7 refcount bug)
 CONNECTIONS = [("source.y", "sink.u"), ("sink.y", "source.u")]
 
 
 def build(out: Path) -> dict[str, Path]:
+    """Both trivial FMUs, each bundling the FMU layer's package with its wrapper work-arounds
+    only (``pin_globals``: pythonfmu 0.7's reference-count fault)."""
+    import shutil
+
     from pythonfmu.builder import FmuBuilder
 
+    from orchestrator.build import package_dir
+
+    support = out / "stage" / "pcosim_fmus"
+    support.mkdir(parents=True)
+    for name in ("__init__.py", "wrapper.py"):
+        shutil.copyfile(package_dir("pcosim_fmus") / name, support / name)
     paths = {}
-    sys.path.insert(0, str(SUPPORT.parent))  # the builder imports the script, which imports the support
-    try:
-        for inst, (cls, script) in FMU_SCRIPTS.items():
-            dest = out / inst
-            dest.mkdir(parents=True)
-            fmu = FmuBuilder.build_FMU(script, dest=dest, project_files=[SUPPORT], needsExecutionTool=False,
-                                       canHandleVariableCommunicationStepSize=True)
-            paths[inst] = Path(fmu)
-            assert paths[inst].name == f"{cls}.fmu", paths[inst]
-    finally:
-        sys.path.remove(str(SUPPORT.parent))
+    for inst, (cls, script) in FMU_SCRIPTS.items():
+        dest = out / inst
+        dest.mkdir(parents=True)
+        fmu = FmuBuilder.build_FMU(script, dest=dest, project_files=[support], needsExecutionTool=False,
+                                   canHandleVariableCommunicationStepSize=True)
+        paths[inst] = Path(fmu)
+        assert paths[inst].name == f"{cls}.fmu", paths[inst]
     return paths
 
 

@@ -24,7 +24,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-from orchestrator.build import REPO_ROOT
 
 MODES = (("serial", {}), ("processes_2", {"jobs": 2}), ("dask_local_2", {"dask_local": 2}))
 
@@ -67,7 +66,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         d = Path(d)
         p = d / "study.toml"
-        p.write_text(f'''base = "{REPO_ROOT / 'scenarios' / 'asm2_single.toml'}"
+        p.write_text(f'''base = "asm2_single"
 [[vary]]
 name = "catenary.speed"
 range = {{ start = 200, stop = {200 + 20 * (a.cases - 1)}, step = 20, unit = "km/h" }}

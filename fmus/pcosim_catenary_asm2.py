@@ -17,10 +17,12 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.analytic import SEED_ASM2
 from catenary_model.analytic.profile import DEFAULT_SPAN_LENGTH
-from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, CATENARY_POINT_OUTPUTS, Fmi2Status,
-                                StateAndRealIO, add_step_derivatives, catenary_derivative_rows, catenary_jacobian,
-                                contact_inputs, contact_offsets_of, contact_parameters, get_reals, hold_mode,
-                                pin_globals, register_table, write_points)
+from pcosim_fmus.call_rules import Fmi2Status, StateAndRealIO
+from pcosim_fmus.wrapper import pin_globals
+from pcosim_fmus.variables import add_step_derivatives, get_reals, hold_mode, register_table
+from pcosim_fmus.catenary_ports import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, CATENARY_POINT_OUTPUTS,
+                                        catenary_derivative_rows, catenary_jacobian, contact_inputs,
+                                        contact_offsets_of, contact_parameters, write_points)
 
 _TABLE = CATENARY_INTERFACE + catenary_derivative_rows() + [
     ("T", "parameter", "fixed", "N", "string tension", SEED_ASM2.T),
@@ -117,6 +119,16 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
         self._built_for = self._signature()
         self._publish()
 
+    def export_data(self) -> dict:
+        """What a native export of this FMU needs, for the parameters set now: the fitted
+        realisation ``model`` (its ``modes()``, ``fits``, ``offsets`` and ``n``), the initial
+        height as the periodic table ``z0_table`` = (x0, dx, z values, span) [m] and the largest
+        mean force ``max_mean_force`` [N]. A bad parameter raises ValueError naming it."""
+        from pantograph_model import MAX_STATIC_UPLIFT
+        self._build()
+        return {"model": self.model, "z0_table": (self._x0, self._dx, list(self._z0), self._span),
+                "max_mean_force": MAX_STATIC_UPLIFT}
+
     def _z0_at(self, x: float) -> float:
         """Linear interpolation in the 5 mm table of the periodic initial height."""
         s = ((x - self._x0) % self._span) / self._dx
@@ -143,4 +155,4 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
 
 
 add_step_derivatives(CatenaryASM2, CATENARY_DERIVATIVES, catenary_jacobian)
-pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmus.wrapper)

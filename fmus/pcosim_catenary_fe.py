@@ -18,10 +18,12 @@ from pythonfmu import Fmi2Slave
 
 from catenary_model.fe import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, PRESETS
 from catenary_model.fe.design import MAX_DROPPER_LENGTH_SD
-from pcosim_fmu_support import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, CATENARY_POINT_OUTPUTS, MAX_PANTOGRAPHS,
-                                Fmi2Status, StateAndRealIO, add_step_derivatives, catenary_derivative_rows,
-                                catenary_jacobian, contact_inputs, contact_offsets_of, contact_parameters, hold_mode,
-                                pin_globals, register_table, write_points)
+from pcosim_fmus.call_rules import Fmi2Status, StateAndRealIO
+from pcosim_fmus.wrapper import pin_globals
+from pcosim_fmus.variables import add_step_derivatives, hold_mode, register_table
+from pcosim_fmus.catenary_ports import (CATENARY_DERIVATIVES, CATENARY_INTERFACE, CATENARY_POINT_OUTPUTS,
+                                        MAX_PANTOGRAPHS, catenary_derivative_rows, catenary_jacobian, contact_inputs,
+                                        contact_offsets_of, contact_parameters, write_points)
 
 _DESIGNS_OWN = -1  # a tolerance parameter at this value takes the design's
 
@@ -153,4 +155,4 @@ for _name in DERIVED:
 CatenaryFE.STATE_SKIP = DERIVED  # derived from the model's state: not saved with it
 
 add_step_derivatives(CatenaryFE, CATENARY_DERIVATIVES, catenary_jacobian)
-pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmus.wrapper)

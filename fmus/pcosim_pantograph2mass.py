@@ -5,7 +5,8 @@ Defaults: the EN 50318 reference pantograph as given by secondary sources
 replacement.
 """
 from pantograph_model import EN50318_PANTOGRAPH
-from pcosim_fmu_support import LumpedPantographSlave, pin_globals
+from pcosim_fmus.lumped import LumpedPantographSlave
+from pcosim_fmus.wrapper import pin_globals
 
 
 class Pantograph2Mass(LumpedPantographSlave):
@@ -14,4 +15,4 @@ class Pantograph2Mass(LumpedPantographSlave):
     PARAMETERS = EN50318_PANTOGRAPH
 
 
-pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmus.wrapper)

@@ -8,7 +8,8 @@ values are ``pantograph_model.SEED_PANTOGRAPH`` with the uplift ``SEED_UPLIFT``.
 from dataclasses import replace
 
 from pantograph_model import SEED_PANTOGRAPH, SEED_UPLIFT
-from pcosim_fmu_support import LumpedPantographSlave, pin_globals
+from pcosim_fmus.lumped import LumpedPantographSlave
+from pcosim_fmus.wrapper import pin_globals
 
 
 class Pantograph3Mass(LumpedPantographSlave):
@@ -17,4 +18,4 @@ class Pantograph3Mass(LumpedPantographSlave):
     PARAMETERS = replace(SEED_PANTOGRAPH, F_static=SEED_UPLIFT)
 
 
-pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmu_support)
+pin_globals(globals())  # work-arounds for pythonfmu's native wrapper (see pcosim_fmus.wrapper)

@@ -15,7 +15,7 @@ platform; it needs no Python. Its variables are those of the pythonfmu FMU of th
 
 The export records what it fixed in the model description (``VendorAnnotations``) and in
 ``documentation/`` (``index.html``, ``export.json``). FMUs are cached by a digest of
-everything they are made from.
+everything they are made from: the sources and the values fixed at export (:mod:`.cache`).
 """
 from __future__ import annotations
 
@@ -36,14 +36,16 @@ from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
+import pcosim_fmus
 from pcosim_base import InputError
 
-from .build import FMU_SPECS, FMU_SRC, BASE_UNITS, default_build_dir, load_fmu_class, write_model_structure
+from .build import FMU_SPECS, BASE_UNITS, load_fmu_class, write_model_structure
+from .cache import cache_folder
 
-__all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_build_dir", "native_sources",
+__all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_sources",
            "compile_sources", "fmi_headers", "COMPILE_FLAGS", "CATENARY_FIXED"]
 
-NATIVE_SRC = FMU_SRC / "native"
+NATIVE_SRC = pcosim_fmus.NATIVE_DIR
 
 #: The FMUs that have a native version, and the model file of each.
 NATIVE_FMUS = {"CatenaryASM2": "pcosim_catenary_asm2.c", "Pantograph3Mass": "pcosim_pantograph.c",
@@ -75,10 +77,6 @@ class NativeExport:
     data_h: str
     model_file: str
     record: dict
-
-
-def native_build_dir() -> Path:
-    return default_build_dir() / "native"
 
 
 def native_sources(model_file: str) -> list[Path]:
@@ -143,10 +141,11 @@ def _apply(fmu: str, table: list, parameters: dict) -> list:
 
 def _slave(cls, table):
     """A Python instance of the pythonfmu FMU class with the table's start values."""
+    from pcosim_fmus.variables import attribute_name
     slave = cls(instance_name="pcosim-export")
     for name, caus, *_, start in table:
         if caus == "parameter":
-            setattr(slave, name.replace("[", "_").replace("]", "").replace(".", "_"), start)
+            setattr(slave, attribute_name(name), start)
     return slave
 
 
@@ -193,14 +192,15 @@ def _doubles(values) -> str:
     return ",\n    ".join(", ".join(items[i:i + 4]) for i in range(0, len(items), 4))
 
 
-def _catenary_data(slave) -> tuple[list, list, dict]:
-    """The C declarations and definitions of a built CatenaryASM2 model, and its record."""
+def _catenary_data(data: dict) -> tuple[list, list, dict]:
+    """The C declarations and definitions of a CatenaryASM2's export data, and its record."""
     import numpy as np
 
-    model = slave.model
+    model = data["model"]
+    x0, dx, z0, span = data["z0_table"]
     modes = model.modes()
     a, c = modes["a"], modes["c"]
-    n_tab = len(slave._z0) - 1
+    n_tab = len(z0) - 1
     h = [f"#define PC_N_POINTS {model.n}", f"#define PC_N_MODES {a.size}", f"#define PC_Z0_N {n_tab}",
          f"extern const double pc_mode_a[{2 * a.size}];", f"extern const double pc_mode_c[{2 * a.size}];",
          f"extern const double pc_mode_tau[{a.size}];", f"extern const int pc_mode_in[{a.size}];",
@@ -214,28 +214,25 @@ def _catenary_data(slave) -> tuple[list, list, dict]:
             f"const int pc_mode_in[{a.size}] = {{{', '.join(str(int(i)) for i in modes['inp'])}}};",
             f"const int pc_mode_out[{a.size}] = {{{', '.join(str(int(i)) for i in modes['out'])}}};",
             f"const double pc_offsets[{model.n}] = {{{_doubles(model.offsets)}}};",
-            f"const double pc_z0[{n_tab + 1}] = {{\n    {_doubles(slave._z0)}}};",
-            f"const double pc_z0_x0 = {_c_double(slave._x0)};",
-            f"const double pc_z0_dx = {_c_double(slave._dx)};",
-            f"const double pc_z0_span = {_c_double(slave._span)};"]
+            f"const double pc_z0[{n_tab + 1}] = {{\n    {_doubles(z0)}}};",
+            f"const double pc_z0_x0 = {_c_double(x0)};",
+            f"const double pc_z0_dx = {_c_double(dx)};",
+            f"const double pc_z0_span = {_c_double(span)};"]
     fits = {name: {"poles": int(f.model.poles.size), "delay_s": float(f.delay), "max_error": float(f.max_error)}
             for name, f in model.fits.items()}
     record = {"modes": int(a.size), "points": int(model.n), "offsets_m": [float(d) for d in model.offsets],
-              "z0_table": {"points": n_tab, "spacing_m": float(slave._dx), "span_m": float(slave._span)},
+              "z0_table": {"points": n_tab, "spacing_m": float(dx), "span_m": float(span)},
               "fits": fits}
     return h, body, record
 
 
 def _prepare(name: str, parameters: dict, pantograph: str | Path | None, identifier: str | None) -> NativeExport:
     """Check the parameters, fit what is fixed at export and write the generated C."""
-    from pantograph_model import PantographParameters
-    from pantograph_model.parameters import MAX_STATIC_UPLIFT
-
     if pantograph is not None:
-        params = PantographParameters.from_toml(pantograph)
         base = "Pantograph3Mass"
         ident = identifier or _c_name(Path(pantograph).stem)
-        cls = _lumped_class(ident, params)
+        from pcosim_fmus.lumped import lumped_class
+        cls = lumped_class(ident, pantograph)
     elif name in NATIVE_FMUS:
         base, ident = name, identifier or name
         cls = load_fmu_class(FMU_SPECS[name])
@@ -247,67 +244,37 @@ def _prepare(name: str, parameters: dict, pantograph: str | Path | None, identif
     table = _apply(ident, list(cls.TABLE), parameters)
     slave = _slave(cls, table)
     model_file = NATIVE_FMUS.get(base, "pcosim_pantograph.c")
-    h = [f"#define PC_MAX_STATIC_UPLIFT {_c_double(MAX_STATIC_UPLIFT)}"]
+    from pcosim_fmus.catenary_ports import MAX_PANTOGRAPHS
+    from pcosim_fmus.variables import INPUT_LIMIT
     c: list[str] = []
     fixed: dict = {}
-    record: dict = {}
     try:
-        if base == "CatenaryASM2":
-            slave._build()
-            fixed = {row[0]: row[5] for row in table if row[0] in CATENARY_FIXED}
-            ch, cc, record = _catenary_data(slave)
-            h += [f"#define PC_MAX_PANTOGRAPHS {_support().MAX_PANTOGRAPHS}"] + ch
-            c += cc
-        else:
-            slave.check_parameters()
-            n = cls.N_MASSES
-            values = {row[0]: row[5] for row in table}
-            PantographParameters(m=tuple(values[f"m[{i + 1}]"] for i in range(n)),
-                                 c=tuple(values[f"c[{i + 1}]"] for i in range(n)),
-                                 k=tuple(values[f"k[{i + 1}]"] for i in range(n)),
-                                 k_h=values["k_h"], F_static=values["F_static"])
-            _support().hold_mode(values["input_interpolation"])
-            h.append(f"#define PC_N_MASSES {n}")
-            record = {"masses": n}
+        data = slave.export_data()
     except ValueError as exc:
         raise InputError(f"{ident}: {exc}") from None
+    if base == "CatenaryASM2":
+        fixed = {row[0]: row[5] for row in table if row[0] in CATENARY_FIXED}
+        ch, cc, record = _catenary_data(data)
+        h = [f"#define PC_MAX_STATIC_UPLIFT {_c_double(data['max_mean_force'])}",
+             f"#define PC_MAX_PANTOGRAPHS {MAX_PANTOGRAPHS}"] + ch
+        c += cc
+    else:
+        h = [f"#define PC_MAX_STATIC_UPLIFT {_c_double(data['max_static_uplift'])}",
+             f"#define PC_N_MASSES {data['n_masses']}"]
+        record = {"masses": data["n_masses"]}
     vh, vc = _c_tables(table, set(fixed))
     data_c = "\n".join(["/* Generated by pcosim's native export. */", '#include "pcosim_export.h"', "", *vc, *c, ""])
     # the GUID names this model: its identifier, variables, start values and C data
     digest = hashlib.sha256(data_c.encode()).hexdigest()
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"pcosim:{ident}:{digest}")) + "}"
     head = [f'#define PC_MODEL_IDENTIFIER "{ident}"', f'#define PC_GUID "{guid}"',
-            f"#define PC_INPUT_LIMIT {_c_double(_support().INPUT_LIMIT)}",
+            f"#define PC_INPUT_LIMIT {_c_double(INPUT_LIMIT)}",
             "#define PC_INPUT 1", "#define PC_OUTPUT 2", "#define PC_FIXED 3", "#define PC_TUNABLE 4"]
     data_h = "\n".join(["/* Generated by pcosim's native export: the variables and the values fixed at export. */",
                         "#ifndef PCOSIM_EXPORT_H", "#define PCOSIM_EXPORT_H", *head, *h, *vh, "#endif", ""])
     record = {"fmu": ident, "like": base, "guid": guid, "fixed_at_export": fixed, **record}
     return NativeExport(ident, base, table, dict(cls.DEPENDENCIES), fixed, cls.description, data_c, data_h,
                         model_file, record)
-
-
-_SUPPORT = None
-
-
-def _support():
-    """``fmus/pcosim_fmu_support.py`` (the pythonfmu FMUs' shared module), imported once."""
-    global _SUPPORT
-    if _SUPPORT is None:
-        sys.path.insert(0, str(FMU_SRC))
-        try:
-            import pcosim_fmu_support as mod
-        finally:
-            sys.path.remove(str(FMU_SRC))
-        _SUPPORT = mod
-    return _SUPPORT
-
-
-def _lumped_class(ident: str, params):
-    """A pythonfmu lumped-pantograph class for ``params`` (its variable table)."""
-    support = _support()
-    return type(ident, (support.LumpedPantographSlave,), {
-        "PARAMETERS": params, "author": "pcosim",
-        "description": f"{params.name}: {params.n_masses}-mass pantograph, penalty contact with loss of contact"})
 
 
 def _model_description(ex: NativeExport, sources: list[str]) -> bytes:
@@ -415,13 +382,16 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
     as ``<identifier>.fmu``, compiled for this platform unless ``compile`` is False; an
     up-to-date one is reused. Bad parameters raise InputError (one line)."""
     ex = _prepare(name, dict(parameters or {}), pantograph, identifier)
-    out = Path(out_dir) if out_dir else native_build_dir()
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"the FMU folder '{out}' cannot be created: {exc.strerror}") from None
-    target = out / f"{ex.identifier}.fmu"
     digest = _digest(ex) + ("" if compile else "-sources")
+    if out_dir:
+        out = Path(out_dir)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"the FMU folder '{out}' cannot be created: {exc.strerror}") from None
+    else:
+        out = cache_folder("native", hashlib.sha256(digest.encode()).hexdigest())
+    target = out / f"{ex.identifier}.fmu"
     if not force and target.exists() and _stamp(target) == digest:
         return target
     tmp = Path(tempfile.mkdtemp(prefix=f".{ex.identifier}.", suffix=".partial", dir=out))
@@ -461,22 +431,25 @@ def _stamp(fmu: Path) -> str | None:
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return None
 
+
 def native_scenario(scenario, out_dir: str | Path | None = None, log=None):
     """The scenario with each instance of a pcosim FMU that has a native version
     (:data:`NATIVE_FMUS`) swapped for that native FMU, exported with the instance's
-    parameters (into a folder per parameter set under ``out_dir``, default
-    :func:`native_build_dir`; reused while up to date). Other instances stay as they are."""
+    parameters (into the cache, or into a folder per parameter set under ``out_dir``; reused
+    while up to date). Other instances stay as they are."""
     from dataclasses import replace
 
-    root = Path(out_dir) if out_dir else native_build_dir()
     insts = []
     for inst in scenario.instances:
         if inst.fmu not in NATIVE_FMUS:
             insts.append(inst)
             continue
-        key = hashlib.sha256(json.dumps([inst.fmu, sorted(inst.parameters.items())], default=str).encode())
+        folder = None
+        if out_dir:
+            key = hashlib.sha256(json.dumps([inst.fmu, sorted(inst.parameters.items())], default=str).encode())
+            folder = Path(out_dir) / key.hexdigest()[:16]
         try:
-            path = export_native(inst.fmu, inst.parameters, out_dir=root / key.hexdigest()[:16])
+            path = export_native(inst.fmu, inst.parameters, out_dir=folder)
         except InputError as exc:
             raise InputError(f"instance '{inst.name}': {exc}") from None
         if log:

@@ -520,7 +520,8 @@ def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenari
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario TOML file (errors name the file and the key)."""
-    p = Path(path)
+    """Read a scenario TOML file, or a shipped scenario by name (errors name the file and the key)."""
+    from .shipped import resolve
+    p = resolve(path, "scenario", error=ScenarioError)
     data = read_toml(p, "scenario file", ScenarioError)
     return parse_scenario(data, base_dir=p.resolve().parent, where=f"'{p.name}'")

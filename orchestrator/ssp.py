@@ -291,6 +291,8 @@ def load_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> Scenario
 
 
 def load_system(path: str | Path) -> Scenario:
-    """A scenario file (TOML) or an SSP archive (``.ssp``), by its suffix."""
-    return load_ssp(path) if Path(path).suffix.lower() == ".ssp" else load_scenario(path)
+    """A scenario file (TOML), a shipped scenario by name or an SSP archive (``.ssp``, by its suffix)."""
+    from .shipped import resolve
+    path = resolve(path, "scenario", error=ScenarioError)
+    return load_ssp(path) if path.suffix.lower() == ".ssp" else load_scenario(path)
 

@@ -1,11 +1,11 @@
 """FMU `PcosimBenchSink` for benchmarks/master_overhead.py: the least work an FMU can do.
 
 Input ``u``, output ``y``; a step sets ``y = u`` (it hands the source's output back to it).
-Bundles ``pcosim_fmu_support`` only for ``pin_globals`` (see pcosim_bench_source.py).
+Bundles ``pcosim_fmus`` (its ``wrapper``) only for ``pin_globals`` (see pcosim_bench_source.py).
 """
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
-from pcosim_fmu_support import pin_globals
+from pcosim_fmus.wrapper import pin_globals
 
 
 class PcosimBenchSink(Fmi2Slave):
@@ -24,4 +24,4 @@ class PcosimBenchSink(Fmi2Slave):
         return True
 
 
-pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
+pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmus.wrapper)

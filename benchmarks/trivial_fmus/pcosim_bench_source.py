@@ -1,12 +1,12 @@
 """FMU `PcosimBenchSource` for benchmarks/master_overhead.py: the least work an FMU can do.
 
 Input ``u``, output ``y``; a step sets ``y = 0.5 u + 1`` (with the sink, a loop that settles at
-a fixed point). Bundles ``pcosim_fmu_support`` only for ``pin_globals`` (pythonfmu 0.7's
+a fixed point). Bundles ``pcosim_fmus`` (its ``wrapper``) only for ``pin_globals`` (pythonfmu 0.7's
 loader releases the script's globals once too often on every instantiation).
 """
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
-from pcosim_fmu_support import pin_globals
+from pcosim_fmus.wrapper import pin_globals
 
 
 class PcosimBenchSource(Fmi2Slave):
@@ -25,4 +25,4 @@ class PcosimBenchSource(Fmi2Slave):
         return True
 
 
-pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmu_support)
+pin_globals(globals())  # balances a reference pythonfmu's loader releases (see pcosim_fmus.wrapper)

@@ -10,8 +10,10 @@ name the key, the value and the valid range.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
+import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -21,7 +23,8 @@ from .elements import element_count
 
 
 __all__ = ["WireSection", "Droppers", "StitchWire", "SteadyArm", "Foundation", "Damping", "Tolerances",
-           "CatenaryDesign", "DesignError", "load_design", "design_from_dict", "with_tolerances", "PRESETS",
+           "CatenaryDesign", "DesignError", "load_design", "preset_descriptions", "design_from_dict", "with_tolerances",
+           "PRESETS",
            "DESIGN_DIR", "MAX_SPANS", "MAX_DOFS", "MAX_DROPPER_LENGTH_SD", "estimated_dofs", "check_size"]
 
 DESIGN_DIR = Path(__file__).resolve().parent / "designs"
@@ -399,10 +402,24 @@ def check_size(design: CatenaryDesign, mesh_size: float) -> int:
                       f"the FE model takes; {what}")
 
 
+def preset_descriptions() -> dict[str, str]:
+    """{preset: the first sentence of its file's leading comment} of the shipped designs."""
+    out = {}
+    for name in PRESETS:
+        lines = (DESIGN_DIR / f"{name}.toml").read_text().splitlines()
+        head = " ".join(ln.lstrip("#").strip() for ln in itertools.takewhile(lambda ln: ln.startswith("#"), lines))
+        first = re.split(r"(?<=\.)\s+(?=[A-Z])", head, maxsplit=1)[0]
+        out[name] = first if len(first) <= 100 else first[:97].rsplit(" ", 1)[0] + " ..."
+    return out
+
+
 def load_design(name_or_path: str | Path) -> CatenaryDesign:
-    """A preset (``seed``, ``uniform_string``, ``en50318_2002``) or a design TOML file."""
+    """A design TOML file, or a preset (``seed``, ``uniform_string``, ``en50318_2002``) by name;
+    a file of that name wins over the preset."""
     p = Path(name_or_path)
-    if str(name_or_path) in PRESETS:
+    if p.is_file():
+        pass
+    elif str(name_or_path) in PRESETS:
         p = DESIGN_DIR / f"{name_or_path}.toml"
     elif not p.suffix:
         raise DesignError(f"unknown design preset '{name_or_path}'; presets are {list(PRESETS)} "

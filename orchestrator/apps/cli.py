@@ -4,10 +4,13 @@ The parser and the dispatch to the applications:
 
     pcosim demo [--out DIR]                    the main job: the ASM2 single-pantograph scenario
     pcosim build [--force] [--dir DIR]         build the FMUs (only those whose sources changed)
-    pcosim run SCENARIO.toml --out DIR         run a co-simulation scenario (or an .ssp archive)
+    pcosim run SCENARIO --out DIR              run a co-simulation scenario (a shipped name, a TOML
+                                               file or an .ssp archive)
     pcosim check RUN_DIR                       a finished ASM2 run against the closed form
     pcosim export SCENARIO.toml --out X.ssp    the scenario as an SSP 1.0 archive with its FMUs
-    pcosim study STUDY.toml --out DIR          a sweep or Monte Carlo study (local processes or Dask)
+    pcosim study STUDY --out DIR               a sweep or Monte Carlo study (local processes or Dask)
+    pcosim list                                the shipped scenarios, studies and FE designs
+    pcosim cache [--clear]                     where the built FMUs are cached; empty the cache
     pcosim analytic receptance ...             poles and receptances of ASM2 (JSON)
     pcosim analytic steady ...                 steady contact forces and sigma (Eqs. 24-30, 45)
     pcosim analytic demo [--out DIR]           the paper's Figs. 4, 9, 17 and a JSON summary
@@ -60,7 +63,8 @@ def _system_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--call-timeout", type=float, default=None, metavar="S",
                    help="the longest the FMU calls of one step (or of the set-up) may take [s] "
                         "(default: the scenario's, else 600)")
-    p.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    p.add_argument("--build-dir", default=None, help="where the built FMUs are (default: the cache, see "
+                                                     "'pcosim cache')")
 
 
 def _app(module: str, name: str):
@@ -92,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     build = sub.add_parser("build", help="build the FMUs with pythonfmu (only what changed), or with --native "
                                          "export C source FMUs that need no Python")
-    build.add_argument("--dir", default=None, help="output folder (default fmus/build, with --native fmus/build/native)")
+    build.add_argument("--dir", default=None, help="output folder (default: the cache, see 'pcosim cache')")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
     build.add_argument("--native", action="store_true",
                        help="FMI 2.0 source FMUs in C with a binary for this platform: CatenaryASM2 (the receptances "
@@ -109,7 +113,8 @@ def build_parser() -> argparse.ArgumentParser:
     build.set_defaults(func=_app("cosim", "cmd_build"))
 
     run = sub.add_parser("run", help="run a co-simulation scenario (TOML) or an SSP archive")
-    run.add_argument("scenario", help="scenario file, e.g. scenarios/asm2_single.toml, or an .ssp archive")
+    run.add_argument("scenario", help="a shipped scenario (see 'pcosim list'), e.g. asm2_single, a scenario "
+                                      "file or an .ssp archive; a file that exists wins")
     run.add_argument("--out", required=True, help="output folder for results, summary and plots")
     _system_options(run)
     run.add_argument("--algorithm", choices=ALGORITHMS, default=None)
@@ -128,20 +133,29 @@ def build_parser() -> argparse.ArgumentParser:
     chk.set_defaults(func=_app("check", "cmd_check"))
 
     exp = sub.add_parser("export", help="write a scenario as an SSP 1.0 archive with its FMUs, for other masters")
-    exp.add_argument("scenario", help="scenario file (TOML) or SSP archive")
+    exp.add_argument("scenario", help="a shipped scenario, a scenario file (TOML) or an SSP archive")
     exp.add_argument("--out", required=True, help="the .ssp file to write")
     _system_options(exp)
     exp.add_argument("--native", action="store_true", help="with the native FMUs (C) for CatenaryASM2 and the pantographs")
     exp.set_defaults(func=_app("cosim", "cmd_export"))
 
     stu = sub.add_parser("study", help="a parameter sweep or Monte Carlo study of a scenario (a study TOML)")
-    stu.add_argument("study", help="study file, e.g. studies/asm2_speed_sweep.toml")
+    stu.add_argument("study", help="a shipped study (see 'pcosim list'), e.g. asm2_speed_sweep, or a study "
+                                   "file; a file that exists wins")
     stu.add_argument("--out", required=True, help="output folder: cases/, cases.csv, study.json, plots")
     _worker_options(stu, 1)
     stu.add_argument("--force", action="store_true", help="rerun the cases already done")
-    stu.add_argument("--build-dir", default=None, help="where the built FMUs are (default fmus/build)")
+    stu.add_argument("--build-dir", default=None, help="where the built FMUs are (default: the cache)")
     stu.add_argument("--no-progress", action="store_true", help="no progress bar")
     stu.set_defaults(func=_app("study", "cmd_study"))
+
+    lst = sub.add_parser("list", help="the shipped scenarios, studies and FE designs, a line each")
+    lst.set_defaults(func=_app("shipped", "cmd_list"))
+
+    cac = sub.add_parser("cache", help="where the built FMUs are cached (PCOSIM_CACHE overrides it) and what "
+                                       "it holds; --clear empties it")
+    cac.add_argument("--clear", action="store_true", help="remove every cached FMU")
+    cac.set_defaults(func=_app("shipped", "cmd_cache"))
 
     ana = sub.add_parser("analytic", help="closed-form ASM2 computations")
     asub = ana.add_subparsers(dest="analytic_command", required=True, metavar="SUBCOMMAND")
@@ -185,8 +199,8 @@ def build_parser() -> argparse.ArgumentParser:
     fsub = fe.add_subparsers(dest="fe_command", required=True, metavar="SUBCOMMAND")
     fst = fsub.add_parser("static", help="initial configuration (z0 profile, wire shapes, droppers) and "
                                          "k_z of a design, CSV/TXT, PNG and fe_static.json")
-    fst.add_argument("--design", default="seed", help=f"a preset ({', '.join(PRESETS)}) or a "
-                                                       "design TOML file (default seed)")
+    fst.add_argument("--design", default="seed", help=f"a shipped design ({', '.join(PRESETS)}) or a "
+                                                       "design TOML file; a file that exists wins (default seed)")
     fst.add_argument("--out", required=True, help="output folder")
     fst.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",
                      help=f"largest element length [m], in [{lo:g}, {hi:g}] (default {DEFAULT_MESH_SIZE:g})")

@@ -7,14 +7,15 @@ from pathlib import Path
 
 from pcosim_base import InputError
 
-from ..build import REPO_ROOT, build_fmus, resolve_fmus
+from ..build import build_fmus, resolve_fmus
+from ..shipped import SCENARIO_DIR
 from ..run import run_scenario
 from ..ssp import export_ssp, load_system
 
 __all__ = ["cmd_demo", "cmd_run", "cmd_build", "cmd_export", "parse_set", "DEMO_SCENARIO"]
 
 #: The main job's scenario: ASM2 and the seed pantograph at 300 km/h.
-DEMO_SCENARIO = REPO_ROOT / "scenarios" / "asm2_single.toml"
+DEMO_SCENARIO = SCENARIO_DIR / "asm2_single.toml"
 
 
 def parse_set(items) -> dict:

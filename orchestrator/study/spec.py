@@ -3,7 +3,7 @@
 A study is a TOML file::
 
     title = "sigma against speed"
-    base = "../scenarios/asm2_single.toml"   # relative to the study file
+    base = "asm2_single"   # a scenario file relative to the study file, or a shipped name
     combine = "grid"                          # or "zip" (the lists side by side)
 
     [[vary]]                                  # an instance parameter, a run or evaluation setting
@@ -43,6 +43,8 @@ from pathlib import Path
 import numpy as np
 
 from pcosim_base import InputError, read_toml
+
+from ..shipped import resolve
 
 from ..scenario import Scenario
 from ..ssp import load_system
@@ -182,8 +184,9 @@ _TOP = {"title", "base", "combine", "vary", "random", "derived"}
 
 
 def load_study(path: str | Path) -> Study:
-    """Read and check a study file (the base scenario and its FMUs' variables included)."""
-    p = Path(path)
+    """Read and check a study file, or a shipped study by name (the base scenario and its FMUs'
+    variables included)."""
+    p = resolve(path, "study", error=StudyError)
     data = read_toml(p, "study file", StudyError)
     return parse_study(data, p.resolve().parent, where=f"'{p.name}'", path=p)
 
@@ -197,7 +200,7 @@ def parse_study(data: dict, base_dir: Path, where: str = "study", path: Path | N
         raise StudyError(f"{where}: unknown key(s) {bad}; valid keys are {sorted(_TOP)}")
     if not isinstance(data.get("base"), str):
         raise StudyError(f"{where}: 'base' must name a scenario file (got {data.get('base')!r})")
-    base_path = (base_dir / data["base"]).resolve()
+    base_path = resolve(data["base"], "scenario", base_dir, error=StudyError).resolve()
     if not base_path.is_file():
         raise StudyError(f"{where}: base scenario '{data['base']}' does not exist")
     base = load_system(base_path)

@@ -15,10 +15,13 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from orchestrator.build import REPO_ROOT
+from orchestrator.shipped import SCENARIO_DIR
+from tests.helpers import REPO_ROOT
 
-SINGLE = (REPO_ROOT / "scenarios" / "asm2_single.toml").read_text()
-FE_SINGLE = (REPO_ROOT / "scenarios" / "fe_single.toml").read_text()
+
+
+SINGLE = (SCENARIO_DIR / "asm2_single.toml").read_text()
+FE_SINGLE = (SCENARIO_DIR / "fe_single.toml").read_text()
 SEED_DESIGN = (REPO_ROOT / "catenary_model" / "fe" / "designs" / "seed.toml").read_text()
 FAMILIES = ("cli", "scenario", "design", "profile", "fmu-file", "set")
 TIMEOUT = 120  # [s] per case: the slowest case sets up an FMU and refuses within seconds
@@ -425,8 +428,11 @@ def check(case: Case, o: Outcome, tmp: Path, fmu_dir: Path) -> list[str]:
 def main(argv=None) -> int:
     """Run the whole table (FMUs from the folder given) and print the counts as JSON."""
     import tempfile
+
+    from orchestrator.build import build_fmus
     args = sys.argv[1:] if argv is None else argv
-    fmu_dir = Path(args[0]) if args else REPO_ROOT / "fmus" / "build"
+    fmu_dir = Path(args[0]) if args else Path(tempfile.mkdtemp(prefix="pcosim-hostile-"))
+    build_fmus(fmu_dir, log=None)
     counts = {"tried": 0, "one_line_errors": 0, "warnings": 0, "tracebacks": 0, "hangs": 0, "partial_files": 0,
               "other_problems": 0, "by_family": {}}
     failures = {}

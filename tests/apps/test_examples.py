@@ -4,8 +4,9 @@ import subprocess
 import sys
 
 import pytest
+from tests.helpers import REPO_ROOT
 
-from orchestrator.build import REPO_ROOT
+
 
 EXAMPLES = REPO_ROOT / "examples"
 

@@ -7,10 +7,12 @@ import pytest
 from catenary_model.fe.design import load_design
 from catenary_model.fe.assembly import assemble
 from catenary_model.fe.monolithic import FEMonolithic
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
 from pantograph_model.parameters import PantographParameters
+from tests.helpers import REPO_ROOT
+from orchestrator.shipped import SCENARIO_DIR
 
 V = 300 / 3.6
 F_M = 0.00097 * 300**2 + 70  # Eq. 41 at 300 km/h [N]
@@ -63,7 +65,7 @@ def test_cosimulation_agrees_with_the_monolithic_solver(fmu_dir, design8, accele
     histories within 1 % of sigma; with the interface Jacobian, 2 sweeps a step."""
     x0, end = 65.0, SPANS * 65.0 - 130.0
     n = int(round((end - x0) / V / 1e-3))
-    sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(design8), "catenary.x_start": x0,
                              "catenary.F_mean": F_M, "pantograph.F_static": F_M})
     sc = sc.with_run(stop_time=n * 1e-3, acceleration=acceleration)

@@ -39,13 +39,14 @@ import catenary_model as cm
 from catenary_model.fe.design import load_design
 from catenary_model.fe.assembly import assemble
 from catenary_model.analytic.receptance import H11
-from orchestrator.build import REPO_ROOT, FmuSpec, build_fmu
+from orchestrator.build import FmuSpec, build_fmu
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
 from pantograph_model import LumpedPantograph, PantographParameters
+from orchestrator.shipped import SCENARIO_DIR
 
 DATA = Path(__file__).resolve().parents[1] / "data"
-FE_SINGLE = REPO_ROOT / "scenarios" / "fe_single.toml"
+FE_SINGLE = SCENARIO_DIR / "fe_single.toml"
 ASM2 = cm.SEED_ASM2  # the uniform_string preset's T, k, mu, alpha, beta
 C_WAVE = math.sqrt(ASM2.T / ASM2.mu)  # 146.2 m/s
 LINE = 30 * 65.0  # the uniform_string preset's length [m]

@@ -1,7 +1,8 @@
 """Fixtures of the FMU tests."""
 import pytest
+from tests.helpers import REPO_ROOT
 
-from orchestrator.build import REPO_ROOT
+
 
 
 @pytest.fixture(scope="module")

@@ -3,10 +3,11 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from orchestrator.build import REPO_ROOT, resolve_fmus
+from orchestrator.build import resolve_fmus
 from orchestrator.fmi import FmuError, FmuInstance
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+from orchestrator.shipped import SCENARIO_DIR
 
 
 def test_valid(fmu_dir):
@@ -55,7 +56,7 @@ def test_bad_design_refused(fmu_dir):
 
 
 def test_fe_scenario_runs_with_iterative_coupling(fmu_dir, short_design, tmp_path):
-    sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(short_design), "catenary.x_start": 70.0})
     sc = sc.with_run(stop_time=1.0)
     res = run_scenario(sc, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
@@ -69,7 +70,7 @@ def test_fe_run_reports_uplift_window_check_and_dropper_forces(fmu_dir, short_de
     """EN 50317 figures of an FE run: per pantograph the statistics, the
     raw max/min, the steady-arm uplift maximum and how sigma moves when one more span is
     left out; the droppers' smallest force is recorded and never negative."""
-    sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(short_design), "catenary.x_start": 5.0})
     sc = sc.with_run(stop_time=3.0)
     from dataclasses import replace
@@ -89,7 +90,7 @@ def test_fe_run_reports_uplift_window_check_and_dropper_forces(fmu_dir, short_de
 def test_record_refuses_an_unknown_output(fmu_dir):
     from dataclasses import replace
     from orchestrator.scenario import ScenarioError
-    sc = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = replace(sc, record=("catenary.uplift_maxx",))
     with pytest.raises(ScenarioError, match="record: 'catenary.uplift_maxx' is not an output.*uplift_max"):
         sc.validate(resolve_fmus(sc, fmu_dir))
@@ -100,7 +101,7 @@ def test_record_refuses_an_unknown_output(fmu_dir):
 def test_shipped_fe_scenarios_have_no_dropper_in_compression(fmu_dir, name, tmp_path):
     """No dropper in compression on the shipped scenarios as they are (about 25 s each): the smallest
     force in a taut dropper over the whole run is >= 0, the windows pass their own check."""
-    res = run_scenario(REPO_ROOT / "scenarios" / name, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
+    res = run_scenario(SCENARIO_DIR / name, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
     assert res.outcome.status == "completed"
     assert res.data["catenary.dropper_force_min"].min() >= 0.0
     assert res.data["catenary.n_slack_droppers"].max() >= 1  # droppers do slacken at 300 km/h

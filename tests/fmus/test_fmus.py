@@ -12,8 +12,9 @@ from tests.helpers.harmonic import hold_factor, lock_in
 from fmpy.validation import validate_fmu
 
 import catenary_model as cm
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.fmi import FmuError, FmuInstance
+from tests.helpers import REPO_ROOT
 
 NAMES = ["Pantograph3Mass", "Pantograph2Mass", "CatenaryASM2"]
 
@@ -58,13 +59,14 @@ def test_model_code_is_bundled(fmu_dir):
             f.doStep(k * 1e-3, 1e-3)
         f.terminate()
         f.freeInstance()
-        import catenary_model
-        print(catenary_model.__file__)
+        import catenary_model, pcosim_base, pcosim_fmus
+        print(catenary_model.__file__, pcosim_base.__file__, pcosim_fmus.__file__)
     """)
     env = {"PATH": "/usr/bin:/bin", "PYTHONNOUSERSITE": "1"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd="/tmp", env=env)
     assert out.returncode == 0, out.stderr
-    assert "resources" in out.stdout and str(REPO_ROOT) not in out.stdout
+    files = out.stdout.split()
+    assert len(files) == 3 and all("resources" in f for f in files) and str(REPO_ROOT) not in out.stdout
 
 
 def _start(fmu_dir, name, params, inputs=None):

@@ -13,12 +13,13 @@ import pytest
 
 from orchestrator.apps.closed_form import compare
 from tests.helpers import build_foreign_fmus
-from orchestrator.build import REPO_ROOT, resolve_fmus
+from orchestrator.build import resolve_fmus
 from orchestrator.scenario import load_scenario
 from pantograph_model import PantographParameters
+from orchestrator.shipped import SCENARIO_DIR
 
 FOREIGN = Path(__file__).resolve().parent / "foreign"
-SINGLE = REPO_ROOT / "scenarios" / "asm2_single.toml"
+SINGLE = SCENARIO_DIR / "asm2_single.toml"
 #: the foreign pantographs' own values, as their author states them
 THEIR_PANTOGRAPH = PantographParameters(m=(7.2, 15.0), c=(10.0, 90.0), k=(4200.0, 50.0), k_h=50_000.0)
 TRANSFORMED = '''connections = [
@@ -265,7 +266,7 @@ def test_an_fmu_instantiable_once_per_process_is_refused_a_second_time(tmp_path)
                            "-d", str(tmp_path), "--only-one-per-process"], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     fmu = tmp_path / "ForeignPantograph.fmu"
-    double = (REPO_ROOT / "scenarios" / "asm2_double.toml").read_text().replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"')
+    double = (SCENARIO_DIR / "asm2_double.toml").read_text().replace('fmu = "Pantograph3Mass"', f'fmu = "{fmu}"')
     p = tmp_path / "double.toml"
     p.write_text(double)
     sc = load_scenario(p)

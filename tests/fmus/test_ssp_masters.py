@@ -17,11 +17,12 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E40
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy._internal import get_last_error_message  # noqa: E402
 
-from orchestrator.build import REPO_ROOT, resolve_fmus  # noqa: E402
+from orchestrator.build import resolve_fmus  # noqa: E402
 from tests.helpers import ecos_run  # noqa: E402
 from orchestrator.run import run_scenario  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
 from orchestrator.ssp import export_ssp  # noqa: E402
+from orchestrator.shipped import SCENARIO_DIR
 
 STEP, STEP_NS, N = 1e-3, 1_000_000, 3000
 
@@ -53,7 +54,7 @@ def _libcosim(ssp, refs):
 
 @pytest.mark.parametrize("name", ["asm2_single", "asm2_double"])
 def test_libcosim_runs_the_exported_archive_as_our_jacobi_does(tmp_path, fmu_dir, name):
-    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(algorithm="jacobi", step=STEP,
+    sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(algorithm="jacobi", step=STEP,
                                                                             stop_time=N * STEP)
     ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
     ours = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
@@ -84,7 +85,7 @@ def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_
 
     from orchestrator.apps.closed_form import compare
 
-    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=25.0)
+    sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(stop_time=25.0)
     ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
     params = []
     for comp in read_ssd(str(ssp)).system.elements:
@@ -129,7 +130,7 @@ def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path
         pytest.skip(f"Ecos (ecospy) cannot be loaded here: {exc}")
     from orchestrator.apps.closed_form import compare
 
-    sc = load_scenario(REPO_ROOT / "scenarios" / f"{name}.toml").with_run(stop_time=25.0)
+    sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(stop_time=25.0)
     ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
     n = round(25.0 / h)
     refs = sorted({x for role in sc.pantographs for x in (role.force, role.position)})

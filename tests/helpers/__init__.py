@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+#: The checkout the tests run from (its tests, benchmarks and examples; pcosim itself is
+#: imported as installed)
+REPO_ROOT = Path(__file__).resolve().parents[2]
 TEST_FMUS = Path(__file__).resolve().parent / "fmus"
 #: The foreign pantograph FMUs' scripts (pythonfmu only, no pcosim code)
 FOREIGN = Path(__file__).resolve().parents[1] / "fmus" / "foreign"

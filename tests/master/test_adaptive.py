@@ -2,11 +2,12 @@
 import numpy as np
 import pytest
 
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+from orchestrator.shipped import SCENARIO_DIR
 
-SINGLE = REPO_ROOT / "scenarios" / "asm2_single.toml"
+SINGLE = SCENARIO_DIR / "asm2_single.toml"
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +50,7 @@ def test_the_adaptive_result_agrees_with_a_fine_fixed_step(runs):
 def test_an_fmu_that_cannot_change_its_step_refuses_it_clearly(fmu_dir):
     """CatenaryASM2 with two pantographs (delay lines of equal steps): the first changed step
     fails with the reason, what was computed kept."""
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_double.toml").with_run(
+    sc = load_scenario(SCENARIO_DIR / "asm2_double.toml").with_run(
         stop_time=1.0, algorithm="adaptive", error_estimate=False).with_evaluation(start=0.5)
     res = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     assert res.outcome.status == "failed"

@@ -15,14 +15,16 @@ import catenary_model as cm
 from orchestrator.apps.cli import main
 from tests.helpers import build_foreign_fmus
 from orchestrator.apps.closed_form import compare, scenario_profile
-from orchestrator.build import REPO_ROOT, resolve_fmus
+from orchestrator.build import resolve_fmus
 from orchestrator.evaluation.closed_form import closed_form_model, closed_form_summary, ring_fit
 from orchestrator.run import run_scenario
 from orchestrator.scenario import ScenarioError, load_scenario, parse_scenario
 from orchestrator.stats import en50317_statistics
 from pantograph_model import LumpedPantograph, PantographParameters
+from tests.helpers import REPO_ROOT
+from orchestrator.shipped import SCENARIO_DIR
 
-SINGLE = REPO_ROOT / "scenarios" / "asm2_single.toml"
+SINGLE = SCENARIO_DIR / "asm2_single.toml"
 FOREIGN = REPO_ROOT / "tests" / "fmus" / "foreign"
 #: the foreign pantographs' chain, as their author states it
 LUMPED = '''
@@ -190,7 +192,7 @@ def test_an_unknown_receptance_or_catenary_gives_the_reason(foreign_fmus, tmp_pa
     assert block == {"applies": False, "reason": (
         "pantograph 'pantograph' (FMU ForeignPantograph) on contact point 1: its receptance is unknown; give its "
         "chain in a [pantographs.lumped] table (m, c, k, k_h) of its [[pantographs]] role")}
-    fe = load_scenario(REPO_ROOT / "scenarios" / "fe_single.toml")
+    fe = load_scenario(SCENARIO_DIR / "fe_single.toml")
     block = closed_form_summary(fe, resolve_fmus(fe, fmu_dir), np.zeros(0), {})
     assert not block["applies"] and block["reason"].startswith("no instance is the CatenaryASM2 FMU")
 
@@ -214,7 +216,7 @@ def test_a_pcosim_fmu_given_by_its_file_counts(single):
     np.testing.assert_allclose(mine["harmonics"]["record_N"], theirs["harmonics"]["record_N"], rtol=1e-9, atol=1e-9)
 
 
-MULTIPLE = REPO_ROOT / "scenarios" / "asm2_multiple.toml"
+MULTIPLE = SCENARIO_DIR / "asm2_multiple.toml"
 
 
 def test_each_contact_point_gets_its_pantograph(fmu_dir):

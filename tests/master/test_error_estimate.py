@@ -5,9 +5,11 @@ import importlib.util
 
 import pytest
 
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+from tests.helpers import REPO_ROOT
+from orchestrator.shipped import SCENARIO_DIR
 
 SPAN = 65.0  # m: the span of the shipped ASM2 scenarios' initial height
 
@@ -24,7 +26,7 @@ def _benchmark():
 def short(fmu_dir):
     """asm2_single for 8 s, evaluated from 4 s, and its fine reference (iterative, 0.25 ms:
     an error of ~1e-6, under 2 % of the smallest error checked here)."""
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_run(stop_time=8.0)
+    sc = load_scenario(SCENARIO_DIR / "asm2_single.toml").with_run(stop_time=8.0)
     sc = sc.with_evaluation(start=4.0, span_length=SPAN)
     fine = run_scenario(sc.with_run(step=0.00025, algorithm="iterative", error_estimate=False),
                         build_dir=fmu_dir, progress=False, write_plots=False)
@@ -48,7 +50,7 @@ def test_the_estimate_is_within_a_factor_3_of_the_error(fmu_dir, short, algorith
 
 
 def test_off_or_impossible_it_says_so(fmu_dir):
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_evaluation(start=1.0, span_length=SPAN)
+    sc = load_scenario(SCENARIO_DIR / "asm2_single.toml").with_evaluation(start=1.0, span_length=SPAN)
     res = run_scenario(sc.with_run(stop_time=2.0, error_estimate=False), build_dir=fmu_dir, progress=False,
                        write_plots=False)
     assert "error_estimate" not in res.summary
@@ -67,6 +69,6 @@ def test_off_or_impossible_it_says_so(fmu_dir):
 
 
 def test_a_bad_setting_is_refused_in_one_line():
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml")
+    sc = load_scenario(SCENARIO_DIR / "asm2_single.toml")
     with pytest.raises(ValueError, match=r"\[run\] error_estimate must be true or false \(got 'yes'\)"):
         sc.with_run(error_estimate="yes")

@@ -10,10 +10,11 @@ import sys
 import numpy as np
 import pytest
 
-from orchestrator.build import REPO_ROOT, FmuSpec, build_fmu
+from orchestrator.build import FmuSpec, build_fmu
 from tests.helpers import TEST_FMUS
+from orchestrator.shipped import SCENARIO_DIR
 
-SINGLE = (REPO_ROOT / "scenarios" / "asm2_single.toml").read_text()
+SINGLE = (SCENARIO_DIR / "asm2_single.toml").read_text()
 STEP = 0.004  # the scenario's communication step [s]
 
 

@@ -16,13 +16,14 @@ import numpy as np
 import pytest
 
 import catenary_model as cm
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.run import run_scenario
 from orchestrator.scenario import Connection, Instance, PantographRole, load_scenario
 from orchestrator.stats import harmonics_of_record
 from pantograph_model import LumpedPantograph, PantographParameters
+from orchestrator.shipped import SCENARIO_DIR
 
-ASM2_DOUBLE = REPO_ROOT / "scenarios" / "asm2_double.toml"
+ASM2_DOUBLE = SCENARIO_DIR / "asm2_double.toml"
 
 
 def n_pantograph_scenario(n: int, L: float = 37.0, stop: float = 40.0, offsets: str = "", z0_harmonics=None):
@@ -108,7 +109,7 @@ def test_the_shipped_four_pantograph_scenario_is_the_closed_form(fmu_dir):
     receptances 600 m apart are a long, little-damped delay line) and its summary's
     closed_form block: every harmonic and sigma within 1 %. Measured: harmonics <= 0.26 %,
     sigma (the record's harmonics) <= 0.06 %, the ring 0.004 N."""
-    res = run_scenario(REPO_ROOT / "scenarios" / "asm2_multiple.toml", build_dir=fmu_dir, progress=False)
+    res = run_scenario(SCENARIO_DIR / "asm2_multiple.toml", build_dir=fmu_dir, progress=False)
     assert res.outcome.status == "completed", res.outcome.message
     cf = res.summary["closed_form"]
     assert cf["applies"] and cf["offsets_m"] == [600.0, 400.0, 200.0, 0.0]

@@ -9,14 +9,15 @@ import pytest
 from tests.helpers import TEST_FMUS
 from orchestrator.apps.closed_form import compare
 
-from orchestrator.build import REPO_ROOT, FmuSpec, build_fmu, resolve_fmus
+from orchestrator.build import FmuSpec, build_fmu, resolve_fmus
 from orchestrator.apps.cli import main
 from orchestrator.run import run_scenario
 from orchestrator.scenario import ScenarioError, load_scenario, parse_scenario
 from pantograph_model import PantographParameters
+from orchestrator.shipped import SCENARIO_DIR
 
-SINGLE = REPO_ROOT / "scenarios" / "asm2_single.toml"
-DOUBLE = REPO_ROOT / "scenarios" / "asm2_double.toml"
+SINGLE = SCENARIO_DIR / "asm2_single.toml"
+DOUBLE = SCENARIO_DIR / "asm2_double.toml"
 
 
 def _edit(tmp_path, text, old, new):

@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 
 from orchestrator import run as run_module
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.output import OutputError, OutputFolder
 from orchestrator.run import run_scenario
+from orchestrator.shipped import SCENARIO_DIR
 
-SINGLE = REPO_ROOT / "scenarios" / "asm2_single.toml"
+SINGLE = SCENARIO_DIR / "asm2_single.toml"
 
 
 def _cli(argv, **kw):
@@ -120,7 +121,7 @@ def test_two_runs_give_bit_identical_records(tmp_path, fmu_dir, scenario):
     arrays = []
     for k in range(2):
         out = tmp_path / f"out{k}"
-        done = _cli(["run", str(REPO_ROOT / "scenarios" / f"{scenario}.toml"), "--out", str(out),
+        done = _cli(["run", str(SCENARIO_DIR / f"{scenario}.toml"), "--out", str(out),
                      "--build-dir", str(fmu_dir), "--no-progress", "--stop-time", "4"])
         assert done.returncode == 0, done.stderr
         arrays.append(dict(np.load(out / "results.npz")))

@@ -3,11 +3,12 @@ import json
 
 import pytest
 
-from orchestrator.build import REPO_ROOT, resolve_fmus
+from orchestrator.build import resolve_fmus
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+from orchestrator.shipped import SCENARIO_DIR
 
-SCENARIOS = sorted((REPO_ROOT / "scenarios").glob("*.toml"))
+SCENARIOS = sorted((SCENARIO_DIR).glob("*.toml"))
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.name for p in SCENARIOS])
@@ -24,7 +25,7 @@ def test_en50318_reference_case_runs(fmu_dir, speed, tmp_path):
     """The EN 50318:2002 case (secondary-source data) at 250 and 300 km/h: the run completes
     and reports every figure the README places against the acceptance ranges. Not a
     compliance test: the ranges are not asserted (the data are unverified)."""
-    res = run_scenario(REPO_ROOT / "scenarios" / f"en50318_2002_{speed}.toml", out_dir=tmp_path,
+    res = run_scenario(SCENARIO_DIR / f"en50318_2002_{speed}.toml", out_dir=tmp_path,
                        build_dir=fmu_dir, progress=False)
     assert res.outcome.status == "completed"
     st = res.statistics["pantograph"]

@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 
 import catenary_model as cm
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.run import run_scenario
 from orchestrator.scenario import ScenarioError, load_scenario, parse_scenario
 from orchestrator.stats import en50317_statistics, filter_gain, harmonic_std, lowpass
 from orchestrator.study.spec import StudyError, apply
+from orchestrator.shipped import SCENARIO_DIR
 
-SINGLE = REPO_ROOT / "scenarios" / "asm2_single.toml"
+SINGLE = SCENARIO_DIR / "asm2_single.toml"
 
 
 def _record(freqs, amps, phases, dt, t_end, mean=150.0):

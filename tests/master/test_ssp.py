@@ -8,12 +8,13 @@ import zipfile
 import numpy as np
 import pytest
 
-from orchestrator.build import REPO_ROOT, resolve_fmus
+from orchestrator.build import resolve_fmus
 from orchestrator.run import run_scenario
 from orchestrator.scenario import ScenarioError, load_scenario
 from orchestrator.ssp import export_ssp, load_ssp
+from orchestrator.shipped import SCENARIO_DIR
 
-SCENARIOS = REPO_ROOT / "scenarios"
+SCENARIOS = SCENARIO_DIR
 
 
 def _schema(name):

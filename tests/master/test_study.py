@@ -8,11 +8,12 @@ import sys
 
 import pytest
 
-from orchestrator.build import REPO_ROOT, FmuSpec, build_fmu
+from orchestrator.build import FmuSpec, build_fmu
 from orchestrator.study import load_study, run_study
 from tests.helpers import TEST_FMUS
+from orchestrator.shipped import SCENARIO_DIR
 
-BASE = (REPO_ROOT / "scenarios" / "asm2_single.toml").read_text().replace("stop_time = 20.0 ", "stop_time = 2.0 ") \
+BASE = (SCENARIO_DIR / "asm2_single.toml").read_text().replace("stop_time = 20.0 ", "stop_time = 2.0 ") \
     .replace("start = 10.0 ", "start = 1.0 ")
 
 SWEEP = '''title = "sweep"

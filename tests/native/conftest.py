@@ -1,10 +1,11 @@
 """Fixtures of the native-FMU tests: the FMUs exported once per session."""
 import pytest
 
-from orchestrator.build import REPO_ROOT
-from orchestrator.scenario import load_scenario
 
-SCENARIOS = REPO_ROOT / "scenarios"
+from orchestrator.scenario import load_scenario
+from orchestrator.shipped import SCENARIO_DIR
+
+SCENARIOS = SCENARIO_DIR
 
 
 @pytest.fixture(scope="session")

@@ -12,17 +12,19 @@ import zipfile
 import pytest
 from fmpy import read_model_description
 
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.native import fmi_headers, native_scenario
 from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
+from tests.helpers import REPO_ROOT
+from orchestrator.shipped import SCENARIO_DIR
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux") or shutil.which("cc") is None,
                                 reason="needs Linux (dlopen) and a C compiler")
 
 
 def test_a_c_host_runs_the_native_fmus_as_our_master(tmp_path, native_dir):
-    sc = load_scenario(REPO_ROOT / "scenarios" / "asm2_single.toml").with_run(
+    sc = load_scenario(SCENARIO_DIR / "asm2_single.toml").with_run(
         algorithm="jacobi", step=1e-3, stop_time=3.0, error_estimate=False)
     nat = native_scenario(sc, native_dir / "single")  # the FMUs of the session's asm2_single
     exe = tmp_path / "native_loop"

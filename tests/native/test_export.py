@@ -11,11 +11,12 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from orchestrator.build import REPO_ROOT
+
 from orchestrator.native import COMPILE_FLAGS, export_native
 from pcosim_base import InputError
 
 from .support import Driver
+from tests.helpers import REPO_ROOT
 
 
 def _catenary(native_single):

@@ -48,7 +48,7 @@ DYNAMIC = {
     "quick_force_level_speeds_kmh": (350,),
     "record_decimation": 4,  # the records kept for Fig. 15 / paper.json: every 4th step
 }
-SCENARIO = "scenarios/fe_single.toml"  # the co-simulation of Figs. 14-16 (relative to the repo)
+SCENARIO = "fe_single"  # the shipped scenario of the co-simulations of Figs. 14-16
 JOBS_RANGE = (1, 64)
 
 

@@ -23,7 +23,7 @@ import catenary_model as cm
 from catenary_model.fe import FEMonolithic, assemble, load_design
 from pantograph_model import PantographParameters
 
-from ...build import REPO_ROOT
+from ...shipped import SCENARIO_DIR
 from ...execution import blas_threads
 from ...stats import filtered_window, harmonics_of_record
 from ...study import parse_study, run_study
@@ -73,7 +73,7 @@ def cosim_study(speeds_kmh, mesh: float, levels=None):
             "evaluation.filter_order": repr(D["filter_order"]),
         },
     }
-    return parse_study(data, REPO_ROOT, where="pcosim paper's co-simulation study"), data
+    return parse_study(data, SCENARIO_DIR, where="pcosim paper's co-simulation study"), data
 
 
 def cosim_result(row: dict, folder: Path, harmonics=None, span_length: float | None = None) -> dict:

@@ -11,7 +11,9 @@ from dataclasses import replace
 from pythonfmu.enums import Fmi2Status
 
 from pantograph_model import SEED_PANTOGRAPH, SEED_UPLIFT
-from pcosim_fmu_support import LumpedPantographSlave, get_reals, pin_globals
+from pcosim_fmus.wrapper import pin_globals
+from pcosim_fmus.lumped import LumpedPantographSlave
+from pcosim_fmus.variables import get_reals
 
 FAULTS = ("", "raise", "nan", "absurd", "discard", "hang", "stubborn")
 

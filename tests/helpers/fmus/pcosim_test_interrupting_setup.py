@@ -5,7 +5,8 @@ import signal
 from dataclasses import replace
 
 from pantograph_model import SEED_PANTOGRAPH, SEED_UPLIFT
-from pcosim_fmu_support import LumpedPantographSlave, pin_globals
+from pcosim_fmus.wrapper import pin_globals
+from pcosim_fmus.lumped import LumpedPantographSlave
 
 
 class InterruptingSetupPantograph(LumpedPantographSlave):

@@ -7,7 +7,10 @@ import math
 from dataclasses import replace
 
 from pantograph_model import SEED_PANTOGRAPH, SEED_UPLIFT
-from pcosim_fmu_support import Fmi2Status, LumpedPantographSlave, get_reals, hold_mode, pin_globals
+from pcosim_fmus.call_rules import Fmi2Status
+from pcosim_fmus.wrapper import pin_globals
+from pcosim_fmus.lumped import LumpedPantographSlave
+from pcosim_fmus.variables import get_reals, hold_mode
 
 
 class ProfiledPantograph3Mass(LumpedPantographSlave):
