@@ -11,6 +11,8 @@ import numpy as np
 
 from pcosim_base import InputError
 
+from .ticks import TICKS_PER_SECOND
+
 __all__ = ["Algorithm", "Jacobi", "GaussSeidel", "Iterative", "Auto", "Adaptive", "ALGORITHMS", "make_algorithm",
            "ROUNDING_FLOOR", "INPUT_INTERPOLATION", "ACCELERATIONS", "REUSE_STEPS"]
 
@@ -536,7 +538,6 @@ class Adaptive(Iterative):
 
     def prepare(self, exe) -> None:
         super().prepare(exe)
-        from .execution import TICKS_PER_SECOND
         self._tps = TICKS_PER_SECOND
         self._base = exe.step_ticks
         self.h_ticks = exe.step_ticks

@@ -1,7 +1,7 @@
 """The co-simulation master's execution: the FMU instances, their connections and time.
 
 Roles as in libcosim: an :class:`Execution` owns the FMU instances and the connections and
-keeps time as integer ticks (1 tick = 1 ns, never ``t += dt``); an algorithm
+keeps time as integer ticks (:mod:`.ticks`: 1 tick = 1 ns, never ``t += dt``); an algorithm
 (:mod:`.algorithms`) advances it by one communication step; observers
 (:mod:`.observers`: the recorder, the progress bar) look at it, read-only, after every
 step. :func:`simulate` runs that loop.
@@ -18,11 +18,10 @@ from typing import Callable
 
 from .fmi import FmuError, FmuInstance, FmuRefusedError
 from .scenario import Scenario, ScenarioError
+from .ticks import TICKS_PER_SECOND, to_ticks
 
-__all__ = ["TICKS_PER_SECOND", "to_ticks", "Execution", "RunOutcome", "Interrupts", "RunDiverged",
-           "FmuCallTimeout", "Watchdog", "simulate", "BLAS_THREADS", "blas_threads"]
-
-TICKS_PER_SECOND = 1_000_000_000
+__all__ = ["Execution", "RunOutcome", "Interrupts", "RunDiverged", "FmuCallTimeout", "Watchdog", "simulate",
+           "BLAS_THREADS", "blas_threads"]
 
 #: BLAS threads while FMUs run in this process: their matrices are small or banded, where
 #: BLAS threads cost more in waking and waiting than they give (and local study workers
@@ -34,14 +33,6 @@ def blas_threads(n: int = BLAS_THREADS):
     """A context in which the BLAS libraries loaded in this process use ``n`` threads."""
     from threadpoolctl import threadpool_limits
     return threadpool_limits(limits=n, user_api="blas")
-
-
-def to_ticks(seconds: float, what: str) -> int:
-    """``seconds`` as a whole number of ticks (``what`` names it in the error)."""
-    ticks = round(seconds * TICKS_PER_SECOND)
-    if ticks <= 0 or abs(ticks / TICKS_PER_SECOND - seconds) > 1e-12 * max(1.0, seconds):
-        raise ScenarioError(f"{what} must be a positive whole number of nanoseconds (got {seconds!r} s)")
-    return ticks
 
 
 class _Node:

@@ -20,7 +20,7 @@ from .accuracy import NOMINAL_ORDER, estimate, force_measures
 from .algorithms import Adaptive, Iterative, make_algorithm
 from .build import resolve_fmus, source_digest
 from .evaluation.closed_form import closed_form_figure, closed_form_summary
-from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate, to_ticks
+from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate
 from .fmi import FmuError, model_info, unit_definitions
 from .observers import Bound, Guard, ProgressBar, Recorder
 from .output import OutputFolder
@@ -28,6 +28,7 @@ from .plots import contact_force_figure
 from .scenario import Scenario, ScenarioError
 from .ssp import load_system
 from .stats import en50317_statistics, filter_description, window_max, window_sensitivity
+from .ticks import to_ticks
 
 __all__ = ["RunResult", "run_scenario"]
 
