@@ -32,7 +32,7 @@ from pantograph_model import LumpedPantograph, PantographParameters
 from ...build import build_fmus
 from ...stats import filter_gain, harmonic_std
 from ...study import make_executor
-from . import dynamic_figures as figs
+from .dynamic_figures import plot_fig14, plot_fig15, plot_fig16, plot_fig18
 from .pieces import asm2_fit
 from .reference import DYNAMIC, SCENARIO, check_jobs, check_row, jsonable, pearson
 from .runs import run_cosims, run_monolithic
@@ -453,13 +453,13 @@ def _paper_dynamic(out: Path, mesh_size: float, progress: bool, model, quick: bo
     t = time.perf_counter()
     figures = []
     if f14:
-        figs.plot_fig14(out / "fig14_harmonics.png", f14)
-        figs.plot_fig15(out / "fig15_time_history.png", f15, span)
+        plot_fig14(out / "fig14_harmonics.png", f14)
+        plot_fig15(out / "fig15_time_history.png", f15, span)
         figures += ["fig14_harmonics.png", "fig15_time_history.png"]
-    figs.plot_fig16(out / "fig16_sigma_vs_speed.png", res["fig16"])
+    plot_fig16(out / "fig16_sigma_vs_speed.png", res["fig16"])
     figures.append("fig16_sigma_vs_speed.png")
     if f18:
-        figs.plot_fig18(out / "fig18_sigma_vs_separation.png", f18, L_dense)
+        plot_fig18(out / "fig18_sigma_vs_separation.png", f18, L_dense)
         figures.append("fig18_sigma_vs_separation.png")
     timings["figures_s"] = time.perf_counter() - t
 

@@ -21,7 +21,7 @@ from catenary_model.fe import (DEFAULT_MESH_SIZE, FEModel, assemble, check_mesh_
                                dominant_wavelength, harmonic_response, load_design, span_stiffness,
                                windowed_dft)
 
-from . import static_figures as figs
+from .static_figures import plot_fig7, plot_fig8, plot_fig10, plot_fig11, plot_fig12, plot_fig13
 from .pieces import (fe_point_deflection, fit_ranges, height_spectrum, largest_harmonics, string_deflection,
                      wavelength_sweep)
 from .reference import FIT_RANGES_HZ, PAPER, check_row, jsonable, rel_ok
@@ -98,7 +98,7 @@ def fig7(span: Span) -> Figure:
         check_row("Fig 7 k_z max", float(kz.max()), hi, f"<= {hi:g}", kz.max() <= hi, "N/m"),
         check_row("Eq 32 k = k_z^2/(4T)", k, cm.SEED_ASM2.k, "none (follows k_z)", None, "N/m^2"),
     ]
-    draw = partial(figs.plot_fig7, xs=xs, kz=kz, kz_mean=kz_mean, a=a, kz_asm2_seed=kz_seed,
+    draw = partial(plot_fig7, xs=xs, kz=kz, kz_mean=kz_mean, a=a, kz_asm2_seed=kz_seed,
                    drop_x=span.dropper_x, span=span.length)
     return Figure({"fig7": numbers}, checks, {"fig7_stiffness.png": draw})
 
@@ -119,7 +119,7 @@ def fig8(span: Span, k: float, force: float = 100.0) -> Figure:
                          "kz_fe_N_per_m": force / float(w_fe[j, i0]),
                          "rms_normalised_difference": float(np.sqrt(np.mean(
                              (w_fe[j, sel] / w_fe[j, i0] - w_a / w_a.max()) ** 2)))}
-    draw = partial(figs.plot_fig8, xc=xc, w_fe=w_fe, x_loads=x_loads, labels=("mid-span", "steady arm"),
+    draw = partial(plot_fig8, xc=xc, w_fe=w_fe, x_loads=x_loads, labels=("mid-span", "steady arm"),
                    F=force, k=k, T=T, window=2 * span.length)
     return Figure({"fig8": numbers}, [], {"fig8_static_deflection.png": draw})
 
@@ -150,7 +150,7 @@ def fig10(span: Span, p_fit: cm.ASM2Parameters) -> Figure:
         "target_m": lam_ref, "target_rel_tol": PAPER["wavelength_rel_tol"], "pass": ok_lam,
     }
     checks = [check_row("Fig 10 lambda(10 Hz)", lam10, lam_ref, f"within 3 % of {lam_ref:g}", ok_lam, "m")]
-    draw = partial(figs.plot_fig10, x_rel=x_rel, w_fe=w10, w_asm2=w10_asm2, lam=lam_grid, W_fe=W_fe,
+    draw = partial(plot_fig10, x_rel=x_rel, w_fe=w10, w_asm2=w10_asm2, lam=lam_grid, W_fe=W_fe,
                    W_asm2=W_asm2, lam_fe=lam10, lam_asm2=lam10_asm2_dft, mu=p_fit.mu)
     return Figure({"fig10": numbers}, checks, {"fig10_wavelength_10Hz.png": draw})
 
@@ -193,7 +193,7 @@ def table1(span: Span, k: float, progress: bool = True) -> tuple[Figure, cm.ASM2
                                 f"within 3 % of {mu_ref[name]:g}" if has_target else "none (paper only)",
                                 t1["pass"] if has_target else None, "kg/m"))
     checks.append(check_row("Sec 3.3 v_c = sqrt(T/mu)", vc, vc_ref, f"within 3 % of {vc_ref:g}", ok_vc, "m/s"))
-    draw = partial(figs.plot_fig11, f_hz=f_hz, lam=lam, params_fit=p_fit, params_paper=cm.SEED_ASM2)
+    draw = partial(plot_fig11, f_hz=f_hz, lam=lam, params_fit=p_fit, params_paper=cm.SEED_ASM2)
     fig = Figure(numbers, checks, {"fig11_wavelength_vs_frequency.png": draw}, sweep_s)
     return fig, p_fit
 
@@ -235,9 +235,9 @@ def fig12_13(span: Span, out: Path, mesh_size: float) -> Figure:
                   f12["pass_droppers_in_tension"], "N"),
         check_row("Fig 13 largest harmonics", top, [7, 8], "7 and 8", ok_top),
     ]
-    drawings = {"fig12_height.png": partial(figs.plot_fig12, x=x_fine, z=z_fine, x_back=x_fine, z_back=z_back,
+    drawings = {"fig12_height.png": partial(plot_fig12, x=x_fine, z=z_fine, x_back=x_fine, z_back=z_back,
                                             drop_x=drop_x - a, drop_T=d_T),
-                "fig13_height_spectrum.png": partial(figs.plot_fig13, n=n, amp=amp, top=top, span=span.length)}
+                "fig13_height_spectrum.png": partial(plot_fig13, n=n, amp=amp, top=top, span=span.length)}
     return Figure({"fig12": f12, "fig13": f13, "_profile_file": prof_path.name}, checks, drawings)
 
 

@@ -9,6 +9,7 @@ from pcosim_base import ParameterError
 
 from ..common import out_dir
 from ..study import check_workers
+from .parts import PARTS, write_paper
 from .reference import JOBS_RANGE
 
 __all__ = ["fmt", "check_table", "static_tables", "dynamic_tables", "cmd_paper"]
@@ -100,8 +101,6 @@ def dynamic_tables(d: dict, mesh_size: float, quick: bool, folder) -> list[str]:
 
 def cmd_paper(a) -> int:
     """``pcosim paper``: check the options, run the parts, print their tables."""
-    from . import PARTS, write_paper
-
     check_mesh_size(a.mesh_size, "--mesh-size")
     parts = [p.strip() for p in a.parts.split(",")]
     if not all(p in PARTS for p in parts) or len(set(parts)) != len(parts):
