@@ -7,7 +7,7 @@ The master, in roles as in libcosim:
 - :mod:`.fmi` -- one FMI 2.0 co-simulation instance, fast real I/O, its errors;
 - :mod:`.execution` -- the instances, their connections and integer time; the run loop;
 - :mod:`.ticks` -- integer time: ticks of 1 ns, seconds converted to them;
-- :mod:`.algorithms` -- Jacobi, Gauss-Seidel, iterative and auto coupling;
+- :mod:`.algorithms` -- Jacobi, Gauss-Seidel, iterative, auto and adaptive coupling, a module each;
 - :mod:`.observers` -- the recorder and the progress bar;
 - :mod:`.stats` -- EN 50317 statistics of a contact-force record;
 - :mod:`.plots` -- the plotting set-up and the run's figure;
