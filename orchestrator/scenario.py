@@ -1,6 +1,6 @@
 """Scenarios as data: FMU instances, parameter values, connections and run settings.
 
-A scenario is a TOML file (see ``scenarios/``); :func:`load_scenario` reads and checks it,
+A scenario is a TOML file (the shipped ones are in :mod:`.shipped`); :func:`load_scenario` reads and checks it,
 :meth:`Scenario.validate` checks it against the FMUs' model descriptions (names exist,
 causality and units match) before anything runs; it builds nothing (``build.resolve_fmus``
 finds or builds the FMUs). Every error names the offending key and lists the valid ones.
@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pantograph_model import PantographParameters
 from pcosim_base import InputError, read_toml
 
+from .evaluation.lumped import lumped_chain
 from .scenario_elements import (Connection, Coupling, Evaluation, Instance, PantographRole, RunSettings,
                                 ScenarioError, split_ref)
 from .scenario_model import Scenario, check_evaluation, check_run
@@ -62,17 +62,16 @@ def _connection(c, where: str) -> Connection:
 
 def _lumped(table, where: str) -> dict | None:
     """A role's ``[pantographs.lumped]`` table (m, c, k lists, head first; optional k_h),
-    checked by building its ``PantographParameters``; None when there is none."""
+    checked by the pantograph model (:mod:`.evaluation.lumped`); None when there is none."""
     if table is None:
         return None
     if not isinstance(table, dict):
         raise ScenarioError(f"{where} must be a table of m, c, k (lists, head first) and k_h (got {table!r})")
     _unknown(where, table, {"m", "c", "k", "k_h"})
     try:
-        p = PantographParameters.from_dict(dict(table))
+        return lumped_chain(table)
     except InputError as exc:
         raise ScenarioError(f"{where}: {exc}") from None
-    return {"m": list(p.m), "c": list(p.c), "k": list(p.k), "k_h": p.k_h}
 
 
 def parse_scenario(data: dict, base_dir: Path = Path("."), where: str = "scenario") -> Scenario:
