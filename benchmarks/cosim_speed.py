@@ -199,13 +199,13 @@ def libcosim_block(sc, nat, fmu_dir: Path, out_dir: Path, with_python: bool) -> 
     except (ImportError, OSError) as exc:
         return {"unavailable": f"libcosimpy cannot be imported: {exc}"}
     stop, steps = sc.run.stop_time, (sc.run.step, LIBCOSIM_FINE_STEP)
-    ssp = export_ssp(nat, resolve_fmus(nat), out_dir / "native.ssp")
+    ssp = export_ssp(nat, out_dir / "native.ssp", paths=resolve_fmus(nat))
     out = {"scenario": LIBCOSIM_SCENARIO, "algorithm": "jacobi (libcosim fixed step)",
            "native": {f"step_{h:g}": libcosim_run(ssp, h, stop) for h in steps}}
     if not with_python:
         out["python"] = "skipped (--quick)"
         return out
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), out_dir / "python.ssp")
+    ssp = export_ssp(sc, out_dir / "python.ssp", paths=resolve_fmus(sc, fmu_dir))
     out["python"] = {f"step_{h:g}": libcosim_run(ssp, h, stop) for h in steps}
     out["native_vs_python"] = {
         key: round(run["real_time_factor"] / out["python"][key]["real_time_factor"], 1)

@@ -77,11 +77,19 @@ def _parameter_set(name: str, params: dict, variables: dict) -> bytes:
     return _pretty(root)
 
 
-def export_ssp(scenario: Scenario, paths: dict[str, Path], out: str | Path) -> Path:
-    """Write ``scenario`` (validated against the FMU files ``paths``) as an SSP archive."""
+def export_ssp(scenario: Scenario | str | Path, out: str | Path, paths: dict[str, Path] | None = None,
+               build_dir: str | Path | None = None) -> Path:
+    """Write ``scenario`` (a :class:`Scenario`, a scenario file or a shipped name) as the SSP
+    archive ``out`` with its FMUs: the files ``paths`` ({instance: FMU}) if given, else pcosim's
+    own, built into ``build_dir`` (default: the cache) when needed."""
+    from .build import resolve_fmus
     out = Path(out)
     if out.suffix != ".ssp":
         raise InputError(f"--out '{out}' must name an .ssp file")
+    if not isinstance(scenario, Scenario):
+        scenario = load_system(scenario)
+    if paths is None:
+        paths = resolve_fmus(scenario, Path(build_dir) if build_dir else None)
     scenario.validate(paths)
     root = ET.Element(_q(SSD_NS, "SystemStructureDescription"),
                       {"version": "1.0", "name": scenario.title or "pcosim system", "generationTool": "pcosim"})

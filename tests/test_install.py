@@ -3,6 +3,7 @@ environment (its dependencies from the package index, nothing of this checkout o
 run from an empty folder. Nothing may be written into the installation: the FMUs go to the
 cache that ``PCOSIM_CACHE`` names, the results to the working folder."""
 import os
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -36,18 +37,23 @@ def test_the_project_lists_every_package_of_the_tree():
 def venv(tmp_path_factory):
     """A fresh venv with the wheel of this tree installed; (its pcosim, its site-packages)."""
     tmp = tmp_path_factory.mktemp("install")
-    wheels = tmp / "wheels"
+    wheels, source = tmp / "wheels", tmp / "source"
+    # a copy of the tree: the wheel's build files go there, not into the checkout
+    shutil.copytree(REPO_ROOT, source, ignore=shutil.ignore_patterns(
+        ".git", "build", "dist", "*.egg-info", "__pycache__", "results", ".venv", ".pytest_cache"))
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(REPO_ROOT)],
-                   check=True, capture_output=True, env=env)
+    wheel = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", str(wheels), str(source)],
+                           capture_output=True, text=True, env=env)
+    assert wheel.returncode == 0, wheel.stderr
     (wheel,) = wheels.glob("pcosim-*.whl")
     venv = tmp / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True, env=env)
     pip = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", str(wheel)],
                          capture_output=True, text=True, env=env)
     assert pip.returncode == 0, pip.stderr
-    site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-                               check=True, capture_output=True, text=True).stdout.strip())
+    where = "import sysconfig; print(sysconfig.get_path('purelib'))"
+    site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", where], check=True, capture_output=True,
+                               text=True).stdout.strip())
     return venv / "bin" / "pcosim", site
 
 

@@ -156,7 +156,7 @@ def cmd_export(a) -> int:
     if a.native:
         from ..native import native_scenario
         sc = native_scenario(sc)
-    out = export_ssp(sc, resolve_fmus(sc, Path(a.build_dir) if a.build_dir else None), a.out)
+    out = export_ssp(sc, a.out, paths=resolve_fmus(sc, Path(a.build_dir) if a.build_dir else None))
     print(f"wrote {out} ({len(sc.instances)} components, {len(sc.connections)} connections, "
           f"{out.stat().st_size / 1e6:.1f} MB)")
     return 0

@@ -56,7 +56,7 @@ def _libcosim(ssp, refs):
 def test_libcosim_runs_the_exported_archive_as_our_jacobi_does(tmp_path, fmu_dir, name):
     sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(algorithm="jacobi", step=STEP,
                                                                             stop_time=N * STEP)
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
+    ssp = export_ssp(sc, tmp_path / f"{name}.ssp", paths=resolve_fmus(sc, fmu_dir))
     ours = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     refs = [r.force for r in sc.pantographs]
     theirs = _libcosim(ssp, refs)
@@ -86,7 +86,7 @@ def test_fmpy_simulate_ssp_runs_the_exported_archive_and_agrees_with_the_closed_
     from orchestrator.apps.closed_form import compare
 
     sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(stop_time=25.0)
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
+    ssp = export_ssp(sc, tmp_path / f"{name}.ssp", paths=resolve_fmus(sc, fmu_dir))
     params = []
     for comp in read_ssd(str(ssp)).system.elements:
         for binding in comp.parameterBindings:
@@ -131,7 +131,7 @@ def test_ecos_runs_the_exported_archive_and_agrees_with_the_closed_form(tmp_path
     from orchestrator.apps.closed_form import compare
 
     sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(stop_time=25.0)
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
+    ssp = export_ssp(sc, tmp_path / f"{name}.ssp", paths=resolve_fmus(sc, fmu_dir))
     n = round(25.0 / h)
     refs = sorted({x for role in sc.pantographs for x in (role.force, role.position)})
     data = ecos_run(ssp, sc, refs + ["catenary.speed"], h, n)

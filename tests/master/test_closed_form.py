@@ -311,7 +311,7 @@ def test_the_lumped_table_survives_ssp(tmp_path, fmu_dir):
     from orchestrator.ssp import export_ssp, load_ssp
     sc = load_scenario(_foreign_scenario(tmp_path, "Pantograph2Mass"))
     assert sc.pantographs[0].lumped == {"m": [7.2, 15.0], "c": [10.0, 90.0], "k": [4200.0, 50.0], "k_h": 50000.0}
-    back = load_ssp(export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "s.ssp"))
+    back = load_ssp(export_ssp(sc, tmp_path / "s.ssp", paths=resolve_fmus(sc, fmu_dir)))
     assert back.pantographs == sc.pantographs
 
 

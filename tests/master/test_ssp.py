@@ -31,7 +31,7 @@ def test_export_is_valid_ssp_1_0_and_runs_as_the_scenario_does(tmp_path, fmu_dir
     from lxml import etree
 
     sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(stop_time=2.0)
-    ssp = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / f"{name}.ssp")
+    ssp = export_ssp(sc, tmp_path / f"{name}.ssp", paths=resolve_fmus(sc, fmu_dir))
     ssd, ssv = _schema("SystemStructureDescription.xsd"), _schema("SystemStructureParameterValues.xsd")
     with zipfile.ZipFile(ssp) as z:
         names = z.namelist()
@@ -56,7 +56,7 @@ def test_transformations_go_into_the_archive_as_linear_transformations(tmp_path,
     p = tmp_path / "s.toml"
     p.write_text(text)
     sc = load_scenario(p)
-    back = load_ssp(export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "s.ssp"), tmp_path / "u")
+    back = load_ssp(export_ssp(sc, tmp_path / "s.ssp", paths=resolve_fmus(sc, fmu_dir)), tmp_path / "u")
     assert back.connections[0].offset == 0.5 and back.connections[0].factor == 1.0
 
 
@@ -89,7 +89,7 @@ def _bad_archives(tmp_path, good):
 
 def test_bad_archives_get_one_line_naming_the_file_and_exit_2(tmp_path, fmu_dir):
     sc = load_scenario(SCENARIOS / "asm2_single.toml")
-    good = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "good.ssp")
+    good = export_ssp(sc, tmp_path / "good.ssp", paths=resolve_fmus(sc, fmu_dir))
     for path, message in _bad_archives(tmp_path, good):
         with pytest.raises(ScenarioError) as exc:
             load_ssp(path, tmp_path / "u")
@@ -106,7 +106,7 @@ def test_an_archive_without_our_annotation_runs_with_the_command_line_options(tm
     import re
 
     sc = load_scenario(SCENARIOS / "asm2_single.toml").with_run(stop_time=1.0)
-    ours = export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "ours.ssp")
+    ours = export_ssp(sc, tmp_path / "ours.ssp", paths=resolve_fmus(sc, fmu_dir))
     foreign = tmp_path / "foreign.ssp"
     with zipfile.ZipFile(ours) as zin, zipfile.ZipFile(foreign, "w") as zout:
         for n in zin.namelist():

@@ -279,7 +279,7 @@ def test_an_ssp_archive_as_the_base(tmp_path, fmu_dir):
 
     p = _study(tmp_path, SWEEP)
     sc = load_scenario(tmp_path / "base.toml")
-    export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "base.ssp")
+    export_ssp(sc, tmp_path / "base.ssp", paths=resolve_fmus(sc, fmu_dir))
     q = tmp_path / "ssp_study.toml"
     q.write_text(SWEEP.replace('base = "base.toml"', 'base = "base.ssp"'))
     a = run_study(p, tmp_path / "toml", build_dir=fmu_dir, progress=False)

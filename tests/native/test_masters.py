@@ -39,8 +39,8 @@ def _scenario(name, algorithm="jacobi"):
 
 def _archives(tmp_path, fmu_dir, native_dir, sc):
     nat = native_scenario(sc, native_dir / "masters")
-    return (export_ssp(sc, resolve_fmus(sc, fmu_dir), tmp_path / "python.ssp"),
-            export_ssp(nat, resolve_fmus(nat), tmp_path / "native.ssp"), nat)
+    return (export_ssp(sc, tmp_path / "python.ssp", paths=resolve_fmus(sc, fmu_dir)),
+            export_ssp(nat, tmp_path / "native.ssp", paths=resolve_fmus(nat)), nat)
 
 
 def _agree(a, b, what, vary=10.0):
