@@ -2,7 +2,7 @@
 with `pcosim export`, load it in Ecos, run it at a fixed step and print the contact force's
 statistics. Ecos needs the Debian package libtbb12 (`apt-get install libtbb12`).
 
-    python examples/ecos_ssp.py [--scenario scenarios/asm2_single.toml] [--stop-time 20]
+    python examples/ecos_ssp.py [--scenario asm2_single] [--stop-time 20]
 """
 import argparse
 import subprocess
@@ -15,12 +15,9 @@ from ecospy import EcosSimulation
 
 from orchestrator.ssp import load_ssp
 
-HERE = Path(__file__).resolve().parent
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenario", default=str(HERE.parent / "scenarios" / "asm2_single.toml"))
+    ap.add_argument("--scenario", default="asm2_single", help="a shipped scenario or a scenario file")
     ap.add_argument("--stop-time", type=float, default=20.0, help="simulated time [s]")
     ap.add_argument("--step", type=float, default=5e-4, help="communication step [s]")
     args = ap.parse_args()

@@ -2,9 +2,9 @@
 (the mean force plus a 10 N, 2 Hz oscillation) moving at 300 km/h, and the wire's height
 under it. No pcosim code runs in the simulation: only fmpy and the FMU.
 
-    python examples/fmpy_catenary.py [--stop-time 5] [--fmu fmus/build/CatenaryASM2.fmu]
+    python examples/fmpy_catenary.py [--stop-time 5] [--fmu CatenaryASM2.fmu]
 
-(`pcosim build` makes the FMU; this script builds it if it is missing.)
+(Without --fmu the script uses pcosim's CatenaryASM2, built into the cache if need be.)
 """
 import argparse
 from pathlib import Path
@@ -12,18 +12,16 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
-HERE = Path(__file__).resolve().parent
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--stop-time", type=float, default=5.0, help="simulated time [s]")
-    ap.add_argument("--fmu", default=str(HERE.parent / "fmus" / "build" / "CatenaryASM2.fmu"))
+    ap.add_argument("--fmu", default=None, help="a CatenaryASM2 FMU file (default: pcosim's, from the cache)")
     args = ap.parse_args()
-    fmu = Path(args.fmu)
-    if not fmu.is_file():
+    if args.fmu:
+        fmu = Path(args.fmu)
+    else:
         from orchestrator.build import build_fmus
-        fmu = build_fmus(fmu.parent, names=["CatenaryASM2"], log=None)["CatenaryASM2"]
+        fmu = build_fmus(names=["CatenaryASM2"], log=None)["CatenaryASM2"]
     step, F_mean = 1e-3, 157.3
     t = np.arange(0.0, args.stop_time + step / 2, step)
     F = F_mean + 10.0 * np.sin(2 * np.pi * 2.0 * t)

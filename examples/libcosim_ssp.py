@@ -2,7 +2,7 @@
 scenario as an .ssp archive with `pcosim export`, load it with libcosim's SSP loader, run
 it at a fixed step and print the contact force's statistics.
 
-    python examples/libcosim_ssp.py [--scenario scenarios/asm2_single.toml] [--stop-time 20]
+    python examples/libcosim_ssp.py [--scenario asm2_single] [--stop-time 20]
 """
 import argparse
 import subprocess
@@ -16,12 +16,9 @@ from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 
-HERE = Path(__file__).resolve().parent
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenario", default=str(HERE.parent / "scenarios" / "asm2_single.toml"))
+    ap.add_argument("--scenario", default="asm2_single", help="a shipped scenario or a scenario file")
     ap.add_argument("--stop-time", type=float, default=20.0, help="simulated time [s]")
     ap.add_argument("--step", type=float, default=1e-3, help="communication step [s]")
     args = ap.parse_args()

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import catenary_model as cm
-from catenary_model.fe import assemble, check_mesh_size, load_design, span_stiffness
+from catenary_model.fe import CatenaryDesign, assemble, check_mesh_size, load_design, span_stiffness
 
 from ..plots import pyplot
 from .common import out_dir
@@ -21,10 +21,11 @@ from .common import out_dir
 __all__ = ["fe_static", "cmd_fe_static"]
 
 
-def fe_static(design: str, out: Path, mesh_size: float) -> dict:
-    """Run the static analyses of ``design`` into ``out``; returns the summary."""
+def fe_static(design, out: Path, mesh_size: float) -> dict:
+    """Run the static analyses of ``design`` (a name, a file or a loaded design) into ``out``;
+    returns the summary."""
     check_mesh_size(mesh_size, "--mesh-size")
-    d = load_design(design)
+    d = design if isinstance(design, CatenaryDesign) else load_design(design)
     model = assemble(d, mesh_size)
     conf = model.config
     files = []
@@ -59,9 +60,12 @@ def fe_static(design: str, out: Path, mesh_size: float) -> dict:
 
 
 def cmd_fe_static(a) -> int:
-    """``pcosim fe static``: run :func:`fe_static` and print its summary."""
+    """``pcosim fe static``: run :func:`fe_static` and print its summary (a bad design or mesh
+    size is refused before the output folder is made)."""
+    check_mesh_size(a.mesh_size, "--mesh-size")
+    design = load_design(a.design)
     out = out_dir(a.out)
-    s = fe_static(a.design, out, a.mesh_size)
+    s = fe_static(design, out, a.mesh_size)
     k = s["kz"]
     print(f"design '{s['design']}' ({s['spans']} spans of {s['span_length_m']:g} m, {s['n_dof']} dofs): "
           f"k_z mean {k['mean_N_per_m']:.1f} N/m ({k['min_N_per_m']:.1f}-{k['max_N_per_m']:.1f}), "

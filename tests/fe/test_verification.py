@@ -51,7 +51,7 @@ ASM2 = cm.SEED_ASM2  # the uniform_string preset's T, k, mu, alpha, beta
 C_WAVE = math.sqrt(ASM2.T / ASM2.mu)  # 146.2 m/s
 LINE = 30 * 65.0  # the uniform_string preset's length [m]
 V300 = 300 / 3.6
-#: the shipped ASM2 scenario's height profile (scenarios/asm2_single.toml)
+#: the shipped ASM2 scenario's height profile (the shipped asm2_single)
 Z0_HARMONICS = "1:0.4:20,2:0.6:-40,3:0.3:75,7:3.0:0,8:2.5:110,14:0.5:-60,15:0.4:30"
 
 
@@ -73,7 +73,7 @@ def hann_mean(y):
 
 def fe_scenario(design, *, x_start, stop, mesh, vk=300.0, pantograph_fmu=None, pantograph_params=None,
                 window=None):
-    """scenarios/fe_single.toml with another design, start, speed, mesh; iterative coupling at
+    """The shipped fe_single with another design, start, speed, mesh; iterative coupling at
     1 ms whatever the shipped scenario says."""
     v = vk / 3.6
     sc = load_scenario(FE_SINGLE)

@@ -27,7 +27,7 @@ ASM2_DOUBLE = SCENARIO_DIR / "asm2_double.toml"
 
 
 def n_pantograph_scenario(n: int, L: float = 37.0, stop: float = 40.0, offsets: str = "", z0_harmonics=None):
-    """scenarios/asm2_double.toml with n Pantograph3Mass FMUs L apart (or at ``offsets``)."""
+    """The shipped asm2_double with n Pantograph3Mass FMUs L apart (or at ``offsets``)."""
     sc = load_scenario(ASM2_DOUBLE)
     cat = sc.instance("catenary")
     pars = {**cat.parameters, "n_pantographs": n, "L": L, "offsets": offsets}
@@ -105,7 +105,7 @@ def test_unequal_offsets_follow_the_parameter(fmu_dir):
 
 @pytest.mark.slow
 def test_the_shipped_four_pantograph_scenario_is_the_closed_form(fmu_dir):
-    """scenarios/asm2_multiple.toml as shipped (four pantographs 200 m apart, 250 km/h: the
+    """The shipped asm2_multiple as it is (four pantographs 200 m apart, 250 km/h: the
     receptances 600 m apart are a long, little-damped delay line) and its summary's
     closed_form block: every harmonic and sigma within 1 %. Measured: harmonics <= 0.26 %,
     sigma (the record's harmonics) <= 0.06 %, the ring 0.004 N."""

@@ -11,12 +11,11 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-
 from orchestrator.native import COMPILE_FLAGS, export_native
 from pcosim_base import InputError
+from tests.helpers import REPO_ROOT
 
 from .support import Driver
-from tests.helpers import REPO_ROOT
 
 
 def _catenary(native_single):
@@ -175,3 +174,17 @@ def test_the_c_code_compiles_without_warnings_at_wall_wextra(tmp_path, native_si
                "-o", str(tmp_path / "x.so"), *map(str, sorted((unzip / "sources").glob("*.c"))), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+def test_the_default_export_goes_to_the_cache_keyed_by_its_sources_and_fixed_values(tmp_path, monkeypatch):
+    """Without a folder each native FMU goes to $PCOSIM_CACHE/native/<digest>/: another
+    fixed value, or sources without a binary, is another folder; the same export is reused."""
+    monkeypatch.setenv("PCOSIM_CACHE", str(tmp_path))
+    a = export_native("Pantograph2Mass", compile=False)
+    b = export_native("Pantograph2Mass", compile=False)
+    c = export_native("Pantograph2Mass")
+    d = export_native("CatenaryASM2", {"speed": 250 / 3.6}, compile=False)
+    e = export_native("CatenaryASM2", {"speed": 300 / 3.6}, compile=False)
+    assert a == b and a.stat().st_mtime_ns == b.stat().st_mtime_ns  # reused, not rewritten
+    assert len({a.parent, c.parent, d.parent, e.parent}) == 4
+    assert all(p.parent.parent == tmp_path / "native" and p.name.endswith(".fmu") for p in (a, c, d, e))

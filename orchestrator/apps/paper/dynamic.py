@@ -1,7 +1,7 @@
 """The dynamic part of ``pcosim paper``: sigma of the contact force against speed (Fig. 16)
 at 70, 80, 90 and 100 % of the mean force of Eq. 41 with the harmonics and the low-passed
 history over a span (Figs. 14-15) at 200-350 km/h from FE co-simulations of
-``scenarios/fe_single.toml``, and the trailing pantograph's sigma against the separation
+the shipped ``fe_single``, and the trailing pantograph's sigma against the separation
 (Fig. 18) from the monolithic FE solver, beside ASM2's closed form with our fitted k and mu
 (the static part's) and with the paper's values.
 

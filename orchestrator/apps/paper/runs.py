@@ -1,7 +1,7 @@
 """The FE runs of the dynamic part of ``pcosim paper``, on the study runner's workers (local
 processes or a Dask cluster):
 
-- the co-simulations of ``scenarios/fe_single.toml``, one per speed and share of the mean
+- the co-simulations of the shipped ``fe_single``, one per speed and share of the mean
   force of Eq. 41, are a study
   (:func:`cosim_study`) run by :func:`~orchestrator.study.run_study` into the output
   folder's ``dynamic_cases/`` (a second run skips the cases done); :func:`cosim_result`
@@ -41,7 +41,7 @@ def _worker_model(mesh: float):
 
 
 def cosim_study(speeds_kmh, mesh: float, levels=None):
-    """The study of the co-simulations: ``scenarios/fe_single.toml`` (CatenaryFE +
+    """The study of the co-simulations: the shipped ``fe_single`` (CatenaryFE +
     Pantograph3Mass FMUs, iterative coupling) at each speed [km/h] of ``speeds_kmh`` with the
     share of F_m of Eq. 41 at the same place in ``levels`` (default 1 for every case) on the
     catenary and as the pantograph's uplift, from x = 130 m until the pantograph reaches
