@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--sources-only", action="store_true", help="with --native: no binary, sources only")
     build.set_defaults(func=_app("cosim", "cmd_build"))
 
-    run = sub.add_parser("run", help="run a co-simulation scenario (TOML) or an SSP archive")
+    run = sub.add_parser("run", help="run a co-simulation scenario (a shipped name, a TOML file) or an SSP archive")
     run.add_argument("scenario", help="a shipped scenario (see 'pcosim list'), e.g. asm2_single, a scenario "
                                       "file or an .ssp archive; a file that exists wins")
     run.add_argument("--out", required=True, help="output folder for results, summary and plots")
@@ -139,7 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--native", action="store_true", help="with the native FMUs (C) for CatenaryASM2 and the pantographs")
     exp.set_defaults(func=_app("cosim", "cmd_export"))
 
-    stu = sub.add_parser("study", help="a parameter sweep or Monte Carlo study of a scenario (a study TOML)")
+    stu = sub.add_parser("study", help="a parameter sweep or Monte Carlo study of a scenario (a shipped name, "
+                                       "a study TOML)")
     stu.add_argument("study", help="a shipped study (see 'pcosim list'), e.g. asm2_speed_sweep, or a study "
                                    "file; a file that exists wins")
     stu.add_argument("--out", required=True, help="output folder: cases/, cases.csv, study.json, plots")

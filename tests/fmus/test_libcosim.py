@@ -47,8 +47,9 @@ from libcosimpy._internal import get_last_error_message  # noqa: E402
 
 from orchestrator.run import run_scenario  # noqa: E402
 from orchestrator.scenario import load_scenario  # noqa: E402
+from orchestrator.shipped import SCENARIO_DIR  # noqa: E402
 
-SCENARIO = Path(__file__).resolve().parents[2] / "scenarios" / "asm2_single.toml"
+SCENARIO = SCENARIO_DIR / "asm2_single.toml"
 STEP = 1e-3  # s
 STEP_NS = 1_000_000
 STOP = 3.0  # s
