@@ -230,8 +230,8 @@ def build_fmu(spec: FmuSpec, out_dir: Path | None = None, force: bool = False) -
 
 def resolve_fmus(scenario, build_dir: Path | None = None) -> dict[str, Path]:
     """{instance: FMU file} of a scenario: an instance's ``fmu`` is the name of a pcosim FMU
-    (built into ``build_dir`` if missing or out of date) or a path to any ``.fmu`` file
-    (relative to the scenario's folder)."""
+    (built into ``build_dir``, default the cache, if missing or out of date) or a path to any
+    ``.fmu`` file (relative to the scenario's folder)."""
     from .scenario import ScenarioError
 
     paths = {}
