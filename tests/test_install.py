@@ -12,16 +12,15 @@ from pathlib import Path
 import pytest
 
 from tests.helpers import REPO_ROOT
+from tests.test_layers import PACKAGES as LAYER_PACKAGES
 
-PACKAGES = ("pcosim_base", "pantograph_model", "catenary_model", "pcosim_fmus", "orchestrator")
+PACKAGES = tuple(LAYER_PACKAGES)
 
 
 def _tree_packages() -> set[str]:
     """Every package folder of the tree by its import name (fmus/ is pcosim_fmus)."""
     out = set()
-    for folder, name in (("pcosim_base", "pcosim_base"), ("pantograph_model", "pantograph_model"),
-                         ("catenary_model", "catenary_model"), ("fmus", "pcosim_fmus"),
-                         ("orchestrator", "orchestrator")):
+    for name, folder in LAYER_PACKAGES.items():
         for init in (REPO_ROOT / folder).rglob("__init__.py"):
             out.add(".".join((name,) + init.parent.relative_to(REPO_ROOT / folder).parts))
     return out
