@@ -17,38 +17,26 @@ xi = x - v t, pantograph i runs at x = v t + d_i (:mod:`catenary_model.contacts`
 leads, point N trails at x = v t; two pantographs: point 1 at v t + L), a contact force
 F > 0 pushes the wire up.
 """
-from pcosim_base import InputError, ParameterError
+from pcosim_base.lazy import lazy_exports
 
-from . import analytic, fe, realization
-from .analytic import (ASM1Parameters, ASM2Parameters, SEED_ASM2, support_stiffness_from_vertical_stiffness,
-                       vertical_stiffness, critical_speed, max_mean_contact_force, kmh_to_ms,
-                       dispersion_coefficients, Poles, poles, labelled_poles, asm1_poles, displacement, H11,
-                       H12, H21, receptances, ProfileError, HeightProfile, harmonic_profile, harmonic_samples, parse_harmonic,
-                       parse_harmonics, read_profile, write_profile, single_contact_force,
-                       double_contact_forces, multiple_contact_forces, interference_forces, interference_matrix,
-                       contact_force_std, SteadyResult, steady_contact_forces,
-                       sigma_vs_speed, dynamic_stiffness, wave_receptance_k2, interference_coefficient,
-                       approximate_trailing_force, optimal_separations, interference_phases, wavelength_v0,
-                       fit_density)
-from .fe import (CatenaryDesign, DesignError, FEDynamics, FEModel, FEMonolithic, InitialConfiguration,
-                 assemble, initial_configuration, load_design)
-from . import contacts
-from .contacts import check_offsets, contact_offsets, parse_offsets
-from .realization import ASM2Realization, fit_receptance
+_ANALYTIC = ("ASM1Parameters", "ASM2Parameters", "SEED_ASM2", "support_stiffness_from_vertical_stiffness",
+             "vertical_stiffness", "critical_speed", "max_mean_contact_force", "kmh_to_ms",
+             "dispersion_coefficients", "Poles", "poles", "labelled_poles", "asm1_poles", "displacement", "H11",
+             "H12", "H21", "receptances", "ProfileError", "HeightProfile", "harmonic_profile", "harmonic_samples",
+             "parse_harmonic", "parse_harmonics", "read_profile", "write_profile", "single_contact_force",
+             "double_contact_forces", "multiple_contact_forces", "interference_forces", "interference_matrix",
+             "contact_force_std", "SteadyResult", "steady_contact_forces", "sigma_vs_speed", "dynamic_stiffness",
+             "wave_receptance_k2", "interference_coefficient", "approximate_trailing_force",
+             "optimal_separations", "interference_phases", "wavelength_v0", "fit_density")
+_FE = ("CatenaryDesign", "DesignError", "load_design", "InitialConfiguration", "initial_configuration",
+       "FEModel", "assemble", "FEDynamics", "FEMonolithic")
 
-__all__ = ["InputError", "ParameterError", "analytic", "realization", "fe",
-           "ASM1Parameters", "ASM2Parameters", "SEED_ASM2",
-           "support_stiffness_from_vertical_stiffness", "vertical_stiffness", "critical_speed",
-           "max_mean_contact_force", "kmh_to_ms", "dispersion_coefficients", "Poles", "poles",
-           "labelled_poles", "asm1_poles", "displacement", "H11", "H12", "H21", "receptances",
-           "ProfileError", "HeightProfile", "harmonic_profile", "harmonic_samples", "parse_harmonic", "parse_harmonics",
-           "read_profile", "write_profile", "single_contact_force", "double_contact_forces",
-           "contact_force_std", "SteadyResult", "steady_contact_forces", "sigma_vs_speed",
-           "dynamic_stiffness", "wave_receptance_k2", "interference_coefficient",
-           "approximate_trailing_force", "optimal_separations", "interference_phases",
-           "wavelength_v0", "fit_density",
-           "contacts", "check_offsets", "contact_offsets", "parse_offsets", "multiple_contact_forces",
-           "interference_forces", "interference_matrix",
-           "ASM2Realization", "fit_receptance",
-           "CatenaryDesign", "DesignError", "load_design", "InitialConfiguration", "initial_configuration",
-           "FEModel", "assemble", "FEDynamics", "FEMonolithic"]
+#: The public names and the module of each, imported when first used (``import catenary_model``
+#: loads neither scipy nor the FE model until one of their names is used).
+_EXPORTS = {"InputError": "pcosim_base", "ParameterError": "pcosim_base",
+            **{name: f".{name}" for name in ("analytic", "realization", "fe", "contacts")},
+            **dict.fromkeys(_ANALYTIC, ".analytic"), **dict.fromkeys(_FE, ".fe"),
+            **dict.fromkeys(("check_offsets", "contact_offsets", "parse_offsets"), ".contacts"),
+            **dict.fromkeys(("ASM2Realization", "fit_receptance"), ".realization")}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -37,7 +37,7 @@ demo, the static FE analyses and the seed paper's figures.
 import importlib
 
 #: The public names and the module of each; imported when first used, so that a script or a
-#: command loads only what it needs (the FMI libraries, scipy.signal, ...).
+#: command loads only what it needs (the FMI libraries, scipy, matplotlib, ...).
 _EXPORTS = {
     "InputError": "pcosim_base",
     "Scenario": ".scenario", "ScenarioError": ".scenario", "load_scenario": ".scenario",

@@ -41,6 +41,7 @@ from pcosim_base import InputError
 
 from .build import FMU_SPECS, BASE_UNITS, load_fmu_class, write_model_structure
 from .cache import cache_folder
+from .native_stamps import input_key, restamp, stamp
 
 __all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_sources",
            "compile_sources", "fmi_headers", "COMPILE_FLAGS", "CATENARY_FIXED"]
@@ -379,10 +380,12 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
                   compile: bool = True, force: bool = False) -> Path:
     """Write the native FMU ``name`` (one of :data:`NATIVE_FMUS`; or, with ``pantograph``, the
     lumped chain of that TOML file) with ``parameters`` ({FMI name: value}) into ``out_dir``
-    as ``<identifier>.fmu``, compiled for this platform unless ``compile`` is False; an
-    up-to-date one is reused. Bad parameters raise InputError (one line)."""
-    ex = _prepare(name, dict(parameters or {}), pantograph, identifier)
-    digest = _digest(ex) + ("" if compile else "-sources")
+    (default: its folder in the cache) as ``<identifier>.fmu``, compiled for this platform
+    unless ``compile`` is False. An FMU exported from the same inputs (:func:`~.native_stamps.input_key`:
+    no fit is made to know them) is reused, unless ``force``. Bad parameters raise
+    InputError (one line)."""
+    parameters = dict(parameters or {})
+    key = input_key(name, parameters, pantograph, identifier, compile, [Path(__file__), *fmi_headers()])
     if out_dir:
         out = Path(out_dir)
         try:
@@ -390,9 +393,16 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
         except OSError as exc:
             raise InputError(f"the FMU folder '{out}' cannot be created: {exc.strerror}") from None
     else:
-        out = cache_folder("native", hashlib.sha256(digest.encode()).hexdigest())
+        out = cache_folder("native", key)
+    if not force:
+        for fmu in out.glob("*.fmu"):
+            if stamp(fmu, "inputs_sha256") == key:
+                return fmu
+    ex = _prepare(name, parameters, pantograph, identifier)
+    digest = _digest(ex) + ("" if compile else "-sources")
     target = out / f"{ex.identifier}.fmu"
-    if not force and target.exists() and _stamp(target) == digest:
+    if not force and target.exists() and stamp(target) == digest:
+        restamp(target, key)
         return target
     tmp = Path(tempfile.mkdtemp(prefix=f".{ex.identifier}.", suffix=".partial", dir=out))
     try:
@@ -407,7 +417,8 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
         doc = tmp / "documentation"
         doc.mkdir()
         (doc / "index.html").write_text(_documentation(ex))
-        (doc / "export.json").write_text(json.dumps({**ex.record, "sources_sha256": digest}, indent=2))
+        (doc / "export.json").write_text(json.dumps({**ex.record, "sources_sha256": digest, "inputs_sha256": key},
+                                                    indent=2))
         if compile:
             lib = tmp / "binaries" / _platform()
             lib.mkdir(parents=True)
@@ -422,14 +433,6 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return target
-
-
-def _stamp(fmu: Path) -> str | None:
-    try:
-        with zipfile.ZipFile(fmu) as z:
-            return json.loads(z.read("documentation/export.json"))["sources_sha256"]
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
 
 
 def native_scenario(scenario, out_dir: str | Path | None = None, log=None):

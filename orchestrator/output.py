@@ -18,7 +18,10 @@ from typing import Callable
 
 from pcosim_base import InputError
 
-__all__ = ["OutputError", "OutputFolder", "make_folder"]
+__all__ = ["OutputError", "OutputFolder", "make_folder", "write_csv", "CSV_ROWS_PER_WRITE"]
+
+#: The rows of a CSV file formatted by one operation (a block of text of some megabytes)
+CSV_ROWS_PER_WRITE = 20_000
 
 
 class OutputError(InputError):
@@ -36,6 +39,21 @@ def make_folder(path: Path, what: str) -> None:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"{what} '{path}' cannot be created: {exc.strerror or exc}") from None
+
+
+def write_csv(path: Path, names: list[str], columns, fmt: str = "%.10g") -> None:
+    """A CSV file of equally long numeric ``columns`` under the header ``names``, each value
+    written with ``fmt``: as ``numpy.savetxt`` writes it, a block of rows at a time (one
+    string formatting of CSV_ROWS_PER_WRITE rows, no Python work per row)."""
+    import numpy as np
+
+    table = np.column_stack([np.asarray(c, dtype=float) for c in columns]) if columns else np.zeros((0, 0))
+    row = ",".join([fmt] * table.shape[1]) + "\n"
+    with open(path, "w") as f:
+        f.write(",".join(names) + "\n")
+        for i in range(0, table.shape[0], CSV_ROWS_PER_WRITE):
+            block = table[i:i + CSV_ROWS_PER_WRITE]
+            f.write((row * block.shape[0]) % tuple(block.ravel().tolist()))
 
 
 class OutputFolder:
@@ -85,6 +103,15 @@ class OutputFolder:
         except OSError as exc:
             self.discard()
             raise OutputError(f"cannot write '{final}': {exc.strerror or exc}") from None
+
+    def settle(self, wait: Callable[[], object]) -> None:
+        """Wait for the files whose writers handed the work on (``wait`` returns when they
+        are written, or raises an OSError whose ``filename`` is the file's name)."""
+        try:
+            wait()
+        except OSError as exc:
+            self.discard()
+            raise OutputError(f"cannot write '{self.path / (exc.filename or '')}': {exc.strerror or exc}") from None
 
     def commit(self) -> list[str]:
         """Give the written files their names; returns the names in order."""

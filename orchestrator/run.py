@@ -18,12 +18,14 @@ from pcosim_base import InputError
 
 from .accuracy import NOMINAL_ORDER, estimate, force_measures
 from .algorithms import Adaptive, Iterative, make_algorithm
-from .build import resolve_fmus, source_digest
-from .evaluation.closed_form import closed_form_figure, closed_form_summary
+from .build import resolve_fmus
+from .companions import COMPANION_FACTORS, MODES, Companions
+from .evaluation.closed_form import closed_form_figure, closed_form_summary, may_apply
 from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate
+from .figure_jobs import FigureJobs
 from .fmi import FmuError, model_info, unit_definitions
 from .observers import Bound, Guard, ProgressBar, Recorder
-from .output import OutputFolder
+from .output import OutputFolder, write_csv
 from .plots import contact_force_figure
 from .scenario import Scenario, ScenarioError
 from .ssp import load_system
@@ -47,8 +49,14 @@ class RunResult:
 
 def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = None,
                  build_dir: str | Path | None = None, progress: bool | None = None,
-                 algorithm: str | None = None, write_plots: bool = True) -> RunResult:
+                 algorithm: str | None = None, write_plots: bool = True,
+                 started: float | None = None) -> RunResult:
     """Run a scenario (object, TOML path or SSP archive); write results to ``out_dir`` if given.
+
+    The summary's ``timing`` says where the time went: set-up, stepping, the error
+    estimate's companion runs, evaluation, writing, and the whole run, counted from
+    ``started`` (a ``time.perf_counter()`` value: when the command began, before this call)
+    or from this call.
 
     Everything is checked before the output folder is touched. A failure of an FMU mid-run,
     a diverging run, an FMU call that does not return, or Ctrl-C ends the run with what was
@@ -56,10 +64,11 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     whole or not at all (:class:`~.output.OutputFolder`), and a signal arriving while they
     are written waits until they are (``result.late_signal``).
     """
+    t_setup = time.perf_counter()
+    started = t_setup if started is None else started
     sc = scenario if isinstance(scenario, Scenario) else load_system(scenario)
     if algorithm:
         sc = sc.with_run(algorithm=algorithm)
-    t_setup = time.perf_counter()
     paths = sc.validate(resolve_fmus(sc, Path(build_dir) if build_dir else None))
     couplings = sc.couplings(paths)
     algo = make_algorithm(sc.run, [i.name for i in sc.instances])
@@ -72,95 +81,83 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     n_steps = stop_ticks // step_ticks
     recorded = _recorded(sc)
     _check_record_size(sc, n_steps, len(recorded))
-    run = _Run(sc, paths, couplings, algo, sc.warnings(paths), t_setup, write_plots)
-    with (OutputFolder(out_dir) if out_dir is not None else nullcontext()) as folder, Interrupts() as interrupts, \
-            blas_threads():
-        # from here on, Ctrl-C (SIGTERM, SIGHUP) ends the run between FMU calls
-        exe = Execution(sc, paths, observed=recorded, couplings=couplings)
-        rec = None
-        try:
-            with Watchdog(sc.run.call_timeout, exe=exe,
-                          on_stuck=lambda msg: run.finish(_stuck(msg, exe), rec, folder)) as watchdog:
-                watchdog.arm("in the set-up", sc.run.setup_timeout, "setup_timeout")
-                try:
-                    exe.initialize(algo)
-                except FmuError:
-                    if watchdog.fired:
-                        raise ScenarioError(watchdog.fired) from None
-                    raise
-                except FmuCallTimeout as exc:
-                    raise ScenarioError(str(exc)) from None
-                watchdog.disarm()
-                run.warnings += [f"instance '{n}': {w}" for n, i in exe.instances.items() for w in i.warnings()]
-                if interrupts.requested:
-                    raise KeyboardInterrupt("during the set-up of the FMUs, before the first step: nothing was run")
-                rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
-                run.setup_time = time.perf_counter() - t_setup
-                show = sys.stderr.isatty() if progress is None else progress
-                observers = [rec, Guard(exe, _bounds(sc, paths))]
-                observers += [ProgressBar(n_steps, step_ticks)] if show and n_steps > 2000 else []
-                outcome = simulate(exe, algo, observers, n_steps, interrupts, watchdog)
-        finally:
-            exe.close()
-        if outcome.status == "completed" and sc.run.error_estimate:
-            ev = sc.evaluation
-            window = min(ev.end if ev.end is not None else sc.run.stop_time, sc.run.stop_time) - ev.start
-            if sc.run.algorithm == "adaptive":
-                run.companions = {COMPANION_FACTORS[0]: "an adaptive run keeps its own local error under "
-                                                        "[run] error_tolerance (see 'adaptive')"}
-            elif window < 8 * COMPANION_FACTORS[-1] * sc.run.step * sc.run.record_every:
-                run.companions = {COMPANION_FACTORS[0]: "the evaluation window is too short for the companion runs"}
-            else:
-                run.companions = _companions(sc, paths, build_dir, interrupts)
-        result = run.finish(outcome, rec, folder)
-        result.late_signal = interrupts.signal if interrupts.requested and outcome.status != "interrupted" else None
+    run = _Run(sc, paths, couplings, algo, sc.warnings(paths), t_setup, write_plots, started)
+    companions, no_estimate = _start_companions(sc, paths, build_dir)
+    run.figures = FigureJobs(_figure_names(sc, paths) if out_dir is not None and write_plots else [])
+    try:
+        with (OutputFolder(out_dir) if out_dir is not None else nullcontext()) as folder, \
+                Interrupts() as interrupts, blas_threads():
+            # from here on, Ctrl-C (SIGTERM, SIGHUP) ends the run between FMU calls
+            run.stop_companions = companions.cancel if companions is not None else None
+            outcome, rec = _main_run(sc, paths, couplings, algo, recorded, n_steps, step_ticks, run, folder,
+                                     interrupts, progress)
+            if no_estimate and outcome.status == "completed":
+                run.companions = {COMPANION_FACTORS[0]: no_estimate}
+            if companions is not None and outcome.status == "completed":
+                t0 = time.perf_counter()
+                run.companions, run.companions_mode = companions.collect(interrupts), companions.mode
+                run.companions_time = time.perf_counter() - t0
+            result = run.finish(outcome, rec, folder)
+            result.late_signal = interrupts.signal if interrupts.requested and outcome.status != "interrupted" else None
+    finally:
+        if companions is not None:
+            companions.cancel()
+        run.figures.close()
     return result
 
 
-#: The companion runs of the error estimate, at these multiples of the communication step
-COMPANION_FACTORS = (2, 4)
+#: The run's figures: the contact force, the record against the closed form
+FORCE_FIGURE, CLOSED_FORM_FIGURE = "contact_force.png", "closed_form.png"
 
 
-def _companions(sc: Scenario, paths: dict, build_dir, interrupts: Interrupts) -> dict:
-    """The companion runs of :mod:`.accuracy` (factor -> its record, or the reason there is
-    none; none after the first that cannot be made): in this process, one after the other,
-    when every FMU (``paths``) is one pcosim built; otherwise each in a fresh Python process
-    of its own, side by side, as an FMU made elsewhere may not survive a second
-    instantiation in one process (plain pythonfmu FMUs do not). Ctrl-C during them stops
-    them and is passed on to the main run's ``interrupts``."""
-    from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
-    step_ticks, stop_ticks = to_ticks(sc.run.step, "[run] step"), to_ticks(sc.run.stop_time, "[run] stop_time")
-    factors = []
-    for k in COMPANION_FACTORS:
-        if stop_ticks % (k * step_ticks):
-            break
-        factors.append(k)
-    out = {}
-    scs = {k: sc.with_run(step=k * sc.run.step, error_estimate=False) for k in factors}
-    bd = str(build_dir) if build_dir else None
-    if factors and all(source_digest(p) is not None for p in paths.values()):  # pcosim's own: here
-        done = {k: _companion(scs[k], bd) for k in factors}
-    elif factors:
-        try:
-            with ProcessPoolExecutor(max_workers=len(factors), mp_context=get_context("spawn")) as pool:
-                jobs = {k: pool.submit(_companion, scs[k], bd) for k in factors}
-                done = {k: f.result() for k, f in jobs.items()}
-        except Exception as exc:  # e.g. in a daemonic worker process, which may not start processes
-            k = factors[0]
-            return {k: f"the run at {k * sc.run.step:g} s could not be made in a process of its own: {exc}"}
-    for k in factors:
-        status, message, sig, record = done[k]
-        if status != "completed":
-            out[k] = f"the run at {k * sc.run.step:g} s {status}: {message}"
-            if status == "interrupted":
-                interrupts.requested, interrupts.signal = True, sig
-            break
-        out[k] = record
-    if len(out) < len(COMPANION_FACTORS) and not any(isinstance(v, str) for v in out.values()):
-        k = COMPANION_FACTORS[len(out)]
-        out[k] = f"stop_time is not a whole number of steps of {k * sc.run.step:g} s"
-    return out
+def _figure_names(sc: Scenario, paths: dict) -> list[str]:
+    """The figures a run of ``sc`` may draw."""
+    return ([FORCE_FIGURE] if sc.pantographs else []) + ([CLOSED_FORM_FIGURE] if may_apply(sc, paths) else [])
+
+
+def _start_companions(sc: Scenario, paths: dict, build_dir) -> tuple[Companions | None, str]:
+    """The error estimate's companion runs, started, or why the estimate has none ("" when
+    it is not asked for)."""
+    if not sc.run.error_estimate:
+        return None, ""
+    ev = sc.evaluation
+    window = min(ev.end if ev.end is not None else sc.run.stop_time, sc.run.stop_time) - ev.start
+    if sc.run.algorithm == "adaptive":
+        return None, "an adaptive run keeps its own local error under [run] error_tolerance (see 'adaptive')"
+    if window < 8 * COMPANION_FACTORS[-1] * sc.run.step * sc.run.record_every:
+        return None, "the evaluation window is too short for the companion runs"
+    return Companions(sc, paths, build_dir, _companion), ""
+
+
+def _main_run(sc, paths, couplings, algo, recorded, n_steps, step_ticks, run, folder, interrupts, progress):
+    """The FMUs instantiated, initialised and stepped: (outcome, recorder)."""
+    exe = Execution(sc, paths, observed=recorded, couplings=couplings)
+    rec = None
+    try:
+        with Watchdog(sc.run.call_timeout, exe=exe, on_stuck=lambda msg: run.finish_stuck(_stuck(msg, exe), rec, folder)) \
+                as watchdog:
+            watchdog.arm("in the set-up", sc.run.setup_timeout, "setup_timeout")
+            try:
+                exe.initialize(algo)
+            except FmuError:
+                if watchdog.fired:
+                    raise ScenarioError(watchdog.fired) from None
+                raise
+            except FmuCallTimeout as exc:
+                raise ScenarioError(str(exc)) from None
+            watchdog.disarm()
+            run.warnings += [f"instance '{n}': {w}" for n, i in exe.instances.items() for w in i.warnings()]
+            if interrupts.requested:
+                raise KeyboardInterrupt("during the set-up of the FMUs, before the first step: nothing was run")
+            rec = Recorder(exe, recorded, n_steps, sc.run.record_every)
+            run.setup_time = time.perf_counter() - run.t_setup
+            show = sys.stderr.isatty() if progress is None else progress
+            observers = [rec, Guard(exe, _bounds(sc, paths))]
+            observers += [ProgressBar(n_steps, step_ticks)] if show and n_steps > 2000 else []
+            outcome = simulate(exe, algo, observers, n_steps, interrupts, watchdog)
+    finally:
+        exe.close()
+    return outcome, rec
 
 
 def _companion(sc: Scenario, build_dir: str | None):
@@ -218,13 +215,28 @@ class _Run:
     warnings: list
     t_setup: float
     write_plots: bool
+    started: float  # when the command began (time.perf_counter)
     setup_time: float = 0.0
+    companions_time: float = 0.0
+    simulated: float = 0.0  # the simulated time [s]
     companions: dict | None = None  # the error estimate's companion runs (_companions)
+    companions_mode: str = ""  # how they were made (a key of companions.MODES)
+    figures: FigureJobs | None = None  # who draws the figures
+    stop_companions: object = None  # stops the companion runs under way
+
+    def finish_stuck(self, outcome: RunOutcome, rec: Recorder | None, folder: OutputFolder | None) -> RunResult:
+        """:meth:`finish` for a run whose process is about to end (an FMU call that could
+        not be interrupted): the companion runs stopped first."""
+        if self.stop_companions is not None:
+            self.stop_companions(at_once=True)
+        return self.finish(outcome, rec, folder)
 
     def finish(self, outcome: RunOutcome, rec: Recorder | None, folder: OutputFolder | None) -> RunResult:
         """The statistics and the summary; the files written when there is a ``folder``."""
+        t_eval = time.perf_counter()
         sc, ev = self.sc, self.sc.evaluation
         t = rec.times if rec is not None else np.zeros(0)
+        self.simulated = float(t[-1] - t[0]) if t.size else 0.0
         data = {ref: rec.column(ref) for ref in rec.variables} if rec is not None else {}
         stats = {}
         for role in sc.pantographs if rec is not None else ():
@@ -245,9 +257,30 @@ class _Run:
         except Exception as exc:  # a comparison that fails must not cost the run its files
             summary["closed_form"] = {"applies": False, "reason": f"the comparison failed ({type(exc).__name__}: "
                                                                   f"{exc}); the run's own results are unaffected"}
+        t_evaluated = time.perf_counter()
+        summary["timing"] = self._timing(outcome, t_eval, t_evaluated, None)
         if folder is not None:
-            _write(folder, summary, sc, t, data, self.write_plots)
+            _write(folder, summary, sc, t, data, self.write_plots, self.figures or FigureJobs([]),
+                   lambda t_written: self._timing(outcome, t_eval, t_evaluated, t_written))
         return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
+
+    def _timing(self, outcome: RunOutcome, t_eval: float, t_evaluated: float, t_written: float | None) -> dict:
+        """Where the run's time went [s]: ``before`` (from the command's start to this run:
+        starting Python, imports, loading the scenario, exporting native FMUs), ``setup``
+        (FMUs found or built, instantiated, initialised), ``stepping``, ``error_estimate``
+        (its companion runs), ``evaluation`` (statistics, estimate, closed-form check),
+        ``writing`` (the files before the summary), ``whole_run`` (from the command's start
+        to the summary) and the real-time factors of the stepping and of the whole run."""
+        end = t_written if t_written is not None else t_evaluated
+        whole = end - self.started
+        out = {"before_s": self.t_setup - self.started, "setup_s": self.setup_time, "stepping_s": outcome.wall_time,
+               "error_estimate_s": self.companions_time, "evaluation_s": t_evaluated - t_eval,
+               "writing_s": (t_written - t_evaluated) if t_written is not None else 0.0, "whole_run_s": whole}
+        out["companion_runs"] = self.companions_mode or None
+        sim = self.simulated
+        out["real_time_stepping"] = sim / outcome.wall_time if outcome.wall_time > 0 and sim else None
+        out["real_time_whole_run"] = sim / whole if whole > 0 and sim else None
+        return out
 
     def _error_estimate(self, t, data: dict, stats: dict) -> dict:
         """Each pantograph's estimated errors (into ``stats``) from the companion runs, and
@@ -256,7 +289,8 @@ class _Run:
         made = {k: r for k, r in self.companions.items() if not isinstance(r, str)}
         why = next((r for r in self.companions.values() if isinstance(r, str)), "")
         info = {"method": "Richardson extrapolation from companion runs at 2 and 4 times the step",
-                "steps_s": [sc.run.step] + [k * sc.run.step for k in made], "missing": why or None}
+                "steps_s": [sc.run.step] + [k * sc.run.step for k in made], "missing": why or None,
+                "companion_runs": MODES.get(self.companions_mode), "companion_mode": self.companions_mode or None}
         if COMPANION_FACTORS[0] not in made:
             info["method"] = "none: " + why
             return info
@@ -328,27 +362,32 @@ class _Run:
         return summary
 
 
-def _write(folder: OutputFolder, summary: dict, sc: Scenario, t: np.ndarray, data: dict, write_plots: bool) -> None:
-    """The run's files, each whole: the records (NumPy and CSV), the plot, the summary last."""
+def _write(folder: OutputFolder, summary: dict, sc: Scenario, t: np.ndarray, data: dict, write_plots: bool,
+           figures: FigureJobs, timing=None) -> None:
+    """The run's files, each whole: the figures handed to ``figures`` first (drawn beside
+    the rest where it has helpers), the records (NumPy and CSV), the summary last, its
+    ``timing`` made by ``timing(now)`` just before it is written."""
     def npz(path):
         with open(path, "wb") as f:
             np.savez_compressed(f, time=t, **data)
 
     def csv(path):
-        cols = ["time"] + list(data)
-        np.savetxt(path, np.column_stack([t] + [data[c] for c in data]), delimiter=",",
-                   header=",".join(cols), comments="", fmt="%.10g")
+        write_csv(path, ["time"] + list(data), [t] + [data[c] for c in data])
 
-    folder.add("results.npz", npz)
-    folder.add("results.csv", csv)
     files = ["results.npz", "results.csv", "summary.json"]
     if write_plots and t.size > 8 and sc.pantographs:
-        folder.add("contact_force.png", lambda path: contact_force_figure(path, sc, t, data))
-        files.insert(2, "contact_force.png")
+        folder.add(FORCE_FIGURE, lambda path: figures.draw(FORCE_FIGURE, contact_force_figure, path, sc, t, data))
+        files.insert(2, FORCE_FIGURE)
     if write_plots and summary.get("closed_form", {}).get("applies"):
-        folder.add("closed_form.png", lambda path: closed_form_figure(path, summary["closed_form"]))
-        files.insert(-1, "closed_form.png")
+        folder.add(CLOSED_FORM_FIGURE, lambda path: figures.draw(CLOSED_FORM_FIGURE, closed_form_figure, path,
+                                                                 summary["closed_form"]))
+        files.insert(-1, CLOSED_FORM_FIGURE)
+    folder.add("results.npz", npz)
+    folder.add("results.csv", csv)
+    folder.settle(figures.wait)
     summary["files"] = files
+    if timing is not None:
+        summary["timing"] = timing(time.perf_counter())
     folder.add("summary.json", lambda path: path.write_text(json.dumps(summary, indent=2, default=float)))
     folder.commit()
 

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .butterworth import butterworth_sos, zero_phase
+
 __all__ = ["FILTERS", "filter_gain", "filter_description", "lowpass", "filtered_window", "harmonic_std",
            "en50317_statistics", "window_max", "window_sensitivity", "harmonics_of_record", "uniform"]
 
@@ -68,9 +70,7 @@ def lowpass(t: np.ndarray, F: np.ndarray, cutoff_hz: float = 20.0, kind: str = "
         return np.fft.irfft(spec, F.size)
     if cutoff_hz >= nyq:
         return F.copy()
-    from scipy.signal import butter, sosfiltfilt  # a heavy import, needed only here
-    sos = butter(order, cutoff_hz / nyq, output="sos")
-    return sosfiltfilt(sos, F)
+    return zero_phase(butterworth_sos(order, cutoff_hz / nyq), F)
 
 
 def filtered_window(t, F, sel, cutoff_hz: float = 20.0, kind: str = "butterworth", order: int = 4) -> np.ndarray:

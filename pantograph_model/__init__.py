@@ -4,9 +4,12 @@
 Hp (:class:`LumpedPantograph`, Eq. 18) and its exact time stepping in penalty contact
 (:class:`PantographDynamics`, a :class:`pcosim_base.TimeStepper`).
 """
-from .dynamics import PantographDynamics
-from .lumped import LumpedPantograph
-from .parameters import EN50318_PANTOGRAPH, MAX_STATIC_UPLIFT, SEED_PANTOGRAPH, SEED_UPLIFT, PantographParameters
+from pcosim_base.lazy import lazy_exports
 
-__all__ = ["LumpedPantograph", "PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT",
-           "MAX_STATIC_UPLIFT", "PantographDynamics"]
+#: The public names and the module of each, imported when first used (the parameters and the
+#: receptance need no scipy; the time stepping does).
+_EXPORTS = {"PantographDynamics": ".dynamics", "LumpedPantograph": ".lumped",
+            **dict.fromkeys(("PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT",
+                             "MAX_STATIC_UPLIFT"), ".parameters")}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -4,7 +4,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from pcosim_base import ParameterError
 from .dispersion import StringParameters, dispersion_coefficients
@@ -55,6 +54,8 @@ def fit_density(omega, wavelengths, params: StringParameters, mu0: float | None 
 
     def resid(x):
         return wavelength_v0(omega, replace(params, mu=float(x[0]))) - lam
+
+    from scipy.optimize import least_squares  # a heavy import, needed only here
 
     sol = least_squares(resid, x0=[mu0], bounds=([1e-9], [np.inf]), x_scale=[mu0],
                         xtol=1e-14, ftol=1e-14, gtol=1e-14)

@@ -18,23 +18,22 @@
 - :mod:`.dynamics` -- HHT-alpha stepping with slackening droppers (:class:`FEDynamics`);
 - :mod:`.monolithic` -- the catenary and lumped pantographs in one implicit system.
 """
-from .assembly import FEModel, assemble, span_nodes, span_stiffness, vertical_stiffness
-from .design import (DESIGN_DIR, MAX_DOFS, MAX_SPANS, PRESETS, CatenaryDesign, DesignError, Tolerances, check_size,
-                     design_from_dict, estimated_dofs, load_design, with_tolerances)
-from .dynamics import ContactLaw, FEDynamics
-from .hht import HHT_PAPER
-from .elements import DEFAULT_MESH_SIZE, MESH_SIZE_RANGE, check_mesh_size
-from .harmonic import contact_field, dominant_wavelength, harmonic_response, windowed_dft
-from .monolithic import FEMonolithic
-from .moving_loads import RECOMMENDED_SPEED_RATIO, check_speed, speed_ratio
-from .statics import InitialConfiguration, dropper_length_errors, initial_configuration
+from pcosim_base.lazy import lazy_exports
 
-__all__ = ["CatenaryDesign", "DesignError", "load_design", "design_from_dict", "PRESETS", "DESIGN_DIR",
-           "Tolerances", "with_tolerances", "dropper_length_errors",
-           "MAX_SPANS", "MAX_DOFS", "estimated_dofs", "check_size",
-           "DEFAULT_MESH_SIZE", "MESH_SIZE_RANGE", "check_mesh_size",
-           "InitialConfiguration", "initial_configuration", "FEModel", "assemble", "vertical_stiffness",
-           "span_nodes", "span_stiffness",
-           "harmonic_response", "contact_field", "windowed_dft", "dominant_wavelength",
-           "HHT_PAPER", "ContactLaw", "FEDynamics", "FEMonolithic", "check_speed", "speed_ratio",
-           "RECOMMENDED_SPEED_RATIO"]
+#: The public names and the module of each, imported when first used (the designs and the
+#: mesh limits need neither scipy nor the FE matrices).
+_EXPORTS = {
+    **dict.fromkeys(("FEModel", "assemble", "span_nodes", "span_stiffness", "vertical_stiffness"), ".assembly"),
+    **dict.fromkeys(("DESIGN_DIR", "MAX_DOFS", "MAX_SPANS", "PRESETS", "CatenaryDesign", "DesignError",
+                     "Tolerances", "check_size", "design_from_dict", "estimated_dofs", "load_design",
+                     "with_tolerances"), ".design"),
+    **dict.fromkeys(("ContactLaw", "FEDynamics"), ".dynamics"),
+    "HHT_PAPER": ".hht",
+    **dict.fromkeys(("DEFAULT_MESH_SIZE", "MESH_SIZE_RANGE", "check_mesh_size"), ".elements"),
+    **dict.fromkeys(("contact_field", "dominant_wavelength", "harmonic_response", "windowed_dft"), ".harmonic"),
+    "FEMonolithic": ".monolithic",
+    **dict.fromkeys(("RECOMMENDED_SPEED_RATIO", "check_speed", "speed_ratio"), ".moving_loads"),
+    **dict.fromkeys(("InitialConfiguration", "dropper_length_errors", "initial_configuration"), ".statics"),
+}
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import time
 import traceback
 
 import numpy as np
@@ -37,7 +39,24 @@ from pcosim_base import InputError
 
 from ..algorithms import ALGORITHMS
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "process_age"]
+
+
+def process_age() -> float:
+    """Seconds since this process started (from ``/proc`` where there is one; else 0, and
+    the whole run is counted from here)."""
+    try:
+        with open("/proc/self/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+        return max(0.0, uptime - int(fields[19]) / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):
+        return 0.0
+
+
+#: When the command began (``time.perf_counter``): the process's start, as near as known.
+STARTED = time.perf_counter() - process_age()
 
 
 def _string_options(p: argparse.ArgumentParser) -> None:
@@ -237,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     input, 130 interrupted)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.started = STARTED if argv is None else time.perf_counter()
     try:
         with np.errstate(all="ignore"):  # numerical range problems are reported, not warned
             return int(args.func(args) or 0)

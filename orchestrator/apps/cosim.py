@@ -96,14 +96,15 @@ def run_and_report(scenario_path, a, out: Path) -> int:
         from ..native import native_scenario
         sc = native_scenario(sc)
     res = run_scenario(sc, out_dir=out, build_dir=getattr(a, "build_dir", None),
-                       progress=None if not getattr(a, "no_progress", False) else False)
+                       progress=None if not getattr(a, "no_progress", False) else False,
+                       started=getattr(a, "started", None))
     s = res.summary
     ad = s.get("adaptive")
     steps = (f"{s['steps']} steps of {ad['smallest_step_s']:.3g}-{ad['largest_step_s']:.3g} s "
              f"({ad['rejected_steps']} rejected)" if ad and ad["smallest_step_s"] is not None
              else f"{s['steps']} steps of {sc.run.step:g} s")
     print(f"{s['title'] or scenario_path}: {s['status']}, {steps} ({s['settings']['algorithm']}), "
-          f"{s['wall_time_s']:.1f} s wall, {(s['real_time_factor'] or 0):.1f}x real time")
+          f"stepping {s['wall_time_s']:.2f} s ({(s['real_time_factor'] or 0):.3g}x real time)")
     for name, st in res.statistics.items():
         if "std" in st:
             print(f"  {name:>10}: mean {st['mean']:.1f} N, std {st['std']:.2f} N{_other_sigma(st)}, max {st['max']:.1f} N, "
@@ -127,6 +128,7 @@ def run_and_report(scenario_path, a, out: Path) -> int:
     for w in s["warnings"]:
         print(f"pcosim: warning: {w}", file=sys.stderr)
     print(f"  wrote {', '.join(s.get('files', []))} to {out}")
+    print(timing_line(s.get("timing")))
     if res.late_signal:
         print(f"pcosim: {signal.Signals(res.late_signal).name} arrived while the files were written: they were "
               "finished first", file=sys.stderr)
@@ -160,6 +162,18 @@ def cmd_export(a) -> int:
     print(f"wrote {out} ({len(sc.instances)} components, {len(sc.connections)} connections, "
           f"{out.stat().st_size / 1e6:.1f} MB)")
     return 0
+
+
+def timing_line(tm: dict | None) -> str:
+    """'  time: whole run 3.1 s (6.5x real time): start 1.2 s, set-up 0.2 s, ...'."""
+    if not tm:
+        return ""
+    rt = f" ({tm['real_time_whole_run']:.3g}x real time)" if tm.get("real_time_whole_run") else ""
+    how = {"forked": " beside the run", "fresh": " beside the run, in fresh processes",
+           "here": " after the run"}.get(tm.get("companion_runs") or "", "")
+    return (f"  time: whole run {tm['whole_run_s']:.2f} s{rt}: start {tm['before_s']:.2f} s, set-up "
+            f"{tm['setup_s']:.2f} s, stepping {tm['stepping_s']:.2f} s, error estimate {tm['error_estimate_s']:.2f} s"
+            f"{how}, evaluation {tm['evaluation_s']:.2f} s, writing {tm['writing_s']:.2f} s")
 
 
 def _other_sigma(st: dict) -> str:

@@ -26,7 +26,7 @@ from ..fmi import model_info
 from ..stats import en50317_statistics, filter_gain, harmonic_std, harmonics_of_record, uniform
 
 __all__ = ["NotApplicable", "Port", "ClosedFormModel", "fmu_values", "closed_form_model", "ring_fit",
-           "compare_port", "closed_form_block", "closed_form_summary", "closed_form_figure", "LUMPED_FMUS", "MIN_SPANS",
+           "compare_port", "closed_form_block", "closed_form_summary", "closed_form_figure", "may_apply", "LUMPED_FMUS", "MIN_SPANS",
            "MAX_FIT_SAMPLES"]
 
 #: pcosim's lumped pantograph FMUs: their parameters m[i], c[i], k[i], k_h give the receptance
@@ -112,6 +112,16 @@ def _catenary(sc, paths):
     if len(asm2) > 1:
         raise NotApplicable(f"instances {asm2} are all CatenaryASM2: the closed form is that of one string")
     return sc.instance(asm2[0])
+
+
+def may_apply(sc, paths: dict) -> bool:
+    """Whether the scenario has the one ASM2 catenary a closed form needs (the model
+    description alone is read; :func:`closed_form_model` checks the rest)."""
+    try:
+        _catenary(sc, paths)
+    except NotApplicable:
+        return False
+    return True
 
 
 def _profile(p: dict) -> tuple[cm.HeightProfile, str]:
@@ -439,10 +449,14 @@ def closed_form_summary(sc, paths: dict, t, data: dict, couplings=None) -> dict:
 def closed_form_figure(path: Path, block: dict) -> None:
     """Per pantograph: the amplitude of each harmonic (record and closed form, bars) and its
     phase (markers), sigma both ways in the title."""
-    from ..plots import pyplot
+    from ..plots import DPI, PNG_OPTIONS, pyplot
     plt = pyplot()
     pans = block["pantographs"]
-    fig, axes = plt.subplots(len(pans), 2, figsize=(11, 3.2 * len(pans)), layout="constrained", squeeze=False)
+    height = 3.2 * len(pans) + 0.5
+    fig, axes = plt.subplots(len(pans), 2, figsize=(11, height), squeeze=False)
+    # fixed margins (no layout engine: fast), in inches: the titles' two lines above each row
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.55 / height, top=1 - 0.8 / height,
+                        hspace=1.1 / 3.2, wspace=0.16)
     for (name, p), (ax_a, ax_p) in zip(pans.items(), axes):
         h = p["harmonics"]
         n = np.asarray(h["n"], dtype=float)
@@ -466,7 +480,7 @@ def closed_form_figure(path: Path, block: dict) -> None:
             ax.legend(fontsize=7)
     fig.suptitle(f"the record against the closed form (Eqs. 24-30, 45), window {block['window_s'][0]:g}-"
                  f"{block['window_s'][1]:g} s, below {block['cutoff_hz']:g} Hz", fontsize=9)
-    fig.savefig(path, dpi=110, format="png")
+    fig.savefig(path, dpi=DPI, format="png", pil_kwargs=PNG_OPTIONS)
     plt.close(fig)
 
 

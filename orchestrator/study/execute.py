@@ -30,7 +30,7 @@ __all__ = ["digest", "make_task", "run_task", "make_executor", "start_method", "
            "DaskExecutor", "WARM_MODULES", "LOCAL_WORKER_ENVIRON"]
 
 #: What a local worker imports when it starts, before its first task: the run's modules.
-WARM_MODULES = ("orchestrator.run", "scipy.signal", "fmpy.model_description")
+WARM_MODULES = ("orchestrator.run", "fmpy.model_description")
 
 
 def digest(data: bytes) -> str:

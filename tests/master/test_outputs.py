@@ -63,7 +63,7 @@ def test_a_failed_write_keeps_the_previous_run_whole(tmp_path, fmu_dir, monkeypa
     def full(path, *a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(run_module.np, "savetxt", full)
+    monkeypatch.setattr(run_module, "write_csv", full)
     with pytest.raises(OutputError, match=r"cannot write '.*results\.csv': No space left on device"):
         run_scenario(SINGLE, out_dir=out, build_dir=fmu_dir, progress=False, write_plots=False)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
@@ -87,15 +87,16 @@ def test_a_second_run_on_a_folder_in_use_is_refused(tmp_path, fmu_dir):
 
 
 def test_a_signal_while_the_files_are_written_waits_for_them(tmp_path, fmu_dir, monkeypatch):
-    """SIGINT arrives while the plot is drawn, after the last step: every file is written
-    whole, the summary says completed, and the signal is reported afterwards."""
-    real = run_module.contact_force_figure
+    """SIGINT arrives while the files are written (the CSV record), after the last step:
+    every file is written whole, the summary says completed, and the signal is reported
+    afterwards."""
+    real = run_module.write_csv
 
     def interrupted(path, *args):
         os.kill(os.getpid(), signal.SIGINT)
         real(path, *args)
 
-    monkeypatch.setattr(run_module, "contact_force_figure", interrupted)
+    monkeypatch.setattr(run_module, "write_csv", interrupted)
     out = tmp_path / "out"
     res = run_scenario(SINGLE, out_dir=out, build_dir=fmu_dir, progress=False)
     assert res.late_signal == signal.SIGINT and res.outcome.status == "completed"

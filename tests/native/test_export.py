@@ -188,3 +188,24 @@ def test_the_default_export_goes_to_the_cache_keyed_by_its_sources_and_fixed_val
     assert a == b and a.stat().st_mtime_ns == b.stat().st_mtime_ns  # reused, not rewritten
     assert len({a.parent, c.parent, d.parent, e.parent}) == 4
     assert all(p.parent.parent == tmp_path / "native" and p.name.endswith(".fmu") for p in (a, c, d, e))
+
+
+def test_an_export_from_the_same_inputs_is_found_without_fitting_anything(tmp_path, monkeypatch):
+    """The second export of the same FMU, parameters and sources is the first one's file,
+    found before anything is computed (the export's own work is made to fail); another
+    parameter value is another export."""
+    import orchestrator.native as native
+
+    monkeypatch.setenv("PCOSIM_CACHE", str(tmp_path))
+    first = export_native("CatenaryASM2", {"speed": 250 / 3.6}, compile=False)
+
+    def refuse(*args):
+        raise AssertionError("the export was made again")
+
+    monkeypatch.setattr(native, "_prepare", refuse)
+    again = export_native("CatenaryASM2", {"speed": 250 / 3.6}, compile=False)
+    assert again == first and again.stat().st_mtime_ns == first.stat().st_mtime_ns
+    with pytest.raises(AssertionError, match="made again"):
+        export_native("CatenaryASM2", {"speed": 260 / 3.6}, compile=False)
+    with pytest.raises(AssertionError, match="made again"):
+        export_native("CatenaryASM2", {"speed": 250 / 3.6}, compile=False, force=True)
