@@ -1,6 +1,6 @@
 """Overhead of the co-simulation master per communication step, ours beside libcosim's.
 
-    python benchmarks/master_overhead.py
+    python benchmarks/master_overhead.py [--native-only]
 
 Two trivial pythonfmu FMUs (benchmarks/trivial_fmus: a source ``y = 0.5 u + 1`` and a sink
 ``y = u``) connected in a loop are run for N_STEPS steps of 1 ms by
@@ -165,18 +165,69 @@ def time_bare(paths: dict[str, Path]) -> tuple[float, float]:
     return bare, floor
 
 
+def native_block(tmp: Path) -> dict:
+    """Per-step cost of our Jacobi and iterative coupling and of libcosim's Jacobi on the
+    native FMUs of asm2_single, at its step."""
+    from libcosimpy.CosimExecution import CosimExecution
+
+    from orchestrator.build import resolve_fmus
+    from orchestrator.native import native_scenario
+    from orchestrator.run import run_scenario
+    from orchestrator.scenario import load_scenario
+    from orchestrator.shipped import SCENARIO_DIR
+    from orchestrator.ssp import export_ssp
+
+    sc = native_scenario(load_scenario(SCENARIO_DIR / "asm2_single.toml")).with_run(error_estimate=False)
+    steps = round(sc.run.stop_time / sc.run.step)
+    ssp = export_ssp(sc, tmp / "native.ssp", paths=resolve_fmus(sc))
+    step_ns, stop_ns = round(sc.run.step * 1e9), round(sc.run.stop_time * 1e9)
+
+    def ours(algorithm):
+        r = run_scenario(sc.with_run(algorithm=algorithm), progress=False, write_plots=False)
+        assert r.outcome.status == "completed" and r.outcome.steps == steps, r.outcome.message
+        return r.outcome.wall_time / steps
+
+    def libcosim():
+        exe = CosimExecution.from_ssp_file(str(ssp), step_size=step_ns)
+        assert exe.step(1)
+        t0 = time.perf_counter()
+        assert exe.simulate_until(stop_ns)
+        wall = time.perf_counter() - t0
+        del exe
+        return wall / (steps - 1)
+
+    runs = [(ours("jacobi"), ours("iterative"), libcosim()) for _ in range(REPEAT)]
+    j, it, lc = (min(r[i] for r in runs) for i in range(3))
+    us = lambda x: round(1e6 * x, 2)  # noqa: E731
+    return {"scenario": "asm2_single, native FMUs", "step_s": sc.run.step, "steps": steps,
+            "us_per_step": {"ours_jacobi": us(j), "ours_iterative": us(it), "libcosim_jacobi": us(lc)},
+            "ours_jacobi_over_libcosim_jacobi": round(j / lc, 2), "target_jacobi_at_most": 1.0,
+            "jacobi_met": j <= lc,
+            "iterative_over_ours_jacobi": round(it / j, 2), "target_iterative_at_most": 2.5,
+            "iterative_met": it <= 2.5 * j}
+
+
 def best(fn, *args):
     runs = [fn(*args) for _ in range(REPEAT)]
     return min(r[0] for r in runs), runs[-1][1]
 
 
 def main() -> None:
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--native-only", action="store_true", help="only the native FMUs' block")
+    args = ap.parse_args()
     t_start = time.perf_counter()
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     log_output_level(CosimLogLevel.WARNING)
 
     with tempfile.TemporaryDirectory(prefix="pcosim_overhead_") as tmp:
         tmp = Path(tmp)
+        native = native_block(tmp)
+        if args.native_only:
+            print(json.dumps({"native": native, "cpus": os.cpu_count(),
+                              "benchmark_wall_s": round(time.perf_counter() - t_start, 1)}, indent=2))
+            return
         paths = build(tmp)
         scenario = write_scenario(tmp, paths)
         us = lambda s: round(1e6 * s / N_STEPS, 2)  # noqa: E731
@@ -215,6 +266,7 @@ def main() -> None:
         "final_source_y": {"ours_jacobi": y_j, "ours_gauss_seidel": y_gs, "libcosim": y_lc},
         "versions": {"python": platform.python_version(), "fmpy": fmpy.__version__,
                      "pythonfmu": pythonfmu.__version__, "libcosimpy": getattr(lc_about, "__version__", "?")},
+        "native": native,
         "cpus": os.cpu_count(),
         "benchmark_wall_s": round(time.perf_counter() - t_start, 1),
     }

@@ -54,15 +54,26 @@ def _memory_functions():
 
 
 _CALLBACKS = fmi2CallbackFunctions()
-_CALLBACKS.logger = fmi2CallbackLoggerTYPE(_dispatch)
 _CALLBACKS.allocateMemory, _CALLBACKS.freeMemory = _memory_functions()
+_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
 try:
     from fmpy.logging import addLoggerProxy
 except ImportError:  # pragma: no cover - an fmpy without its logging proxy
     warnings.warn("fmpy has no logging proxy: FMU messages with format arguments arrive unformatted",
                   RuntimeWarning, stacklevel=1)
-else:
-    addLoggerProxy(ctypes.byref(_CALLBACKS))
+    addLoggerProxy = None
+
+
+def _own_the_logger() -> None:
+    """Make :func:`_dispatch` the logger of fmpy's native proxy again: the proxy keeps one
+    logger for the whole process, and any other user of fmpy in this process (its
+    ``simulate_fmu``, say) may have made its own the one since."""
+    _CALLBACKS.logger = _LOGGER
+    if addLoggerProxy is not None:
+        addLoggerProxy(ctypes.byref(_CALLBACKS))
+
+
+_own_the_logger()
 
 
 class FmuError(RuntimeError):
@@ -181,6 +192,7 @@ class FmuInstance:
             raise FmuRefusedError(name, "instantiate", [
                 f"the FMU '{self.path.name}' could not be instantiated: its binary for this platform "
                 f"cannot be loaded ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"]) from None
+        _own_the_logger()
         try:
             self.fmu.instantiate(callbacks=_CALLBACKS, loggingOn=logging_on)
         except Exception:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL

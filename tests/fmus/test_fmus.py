@@ -142,6 +142,17 @@ def test_bad_parameter_refused_with_logged_reason(fmu_dir, name, param, value, m
     assert message in str(exc.value) and str(exc.value).startswith("instance 'bad': ")
 
 
+def test_messages_still_arrive_after_fmpy_simulated_in_the_same_process(fmu_dir):
+    """fmpy's native logger proxy keeps one logger per process: a simulation with fmpy's own
+    simulate_fmu and a logger of its own makes that logger the one, and an instance made
+    afterwards still gets its FMU's messages."""
+    from fmpy import simulate_fmu
+    simulate_fmu(str(fmu_dir / "Pantograph3Mass.fmu"), stop_time=0.01, output_interval=0.005,
+                 logger=lambda *args: None)
+    test_bad_parameter_refused_with_logged_reason(fmu_dir, "Pantograph3Mass", "F_static", float("nan"),
+                                                  "parameter 'F_static' must be a finite number (got nan)")
+
+
 def _measure(fmu_dir, vk, L, drive_point, h=1e-3, T=50.0):
     """Drive F_contact_<drive_point> with a multisine (ramped inputs), read w_1, w_2."""
     inst = _start(fmu_dir, "CatenaryASM2", {"n_pantographs": 2, "L": L, "speed": vk / 3.6,

@@ -15,12 +15,14 @@ from orchestrator.run import run_scenario
 from orchestrator.scenario import load_scenario
 from orchestrator.shipped import SCENARIO_DIR
 
+from tests.helpers import REPO_ROOT
+
 SINGLE = SCENARIO_DIR / "asm2_single.toml"
 PHASES = ("before_s", "setup_s", "stepping_s", "error_estimate_s", "evaluation_s", "writing_s")
 
 
 def _python(code: str) -> str:
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, cwd=REPO_ROOT)
     assert done.returncode == 0, done.stderr
     return done.stdout.strip()
 
@@ -93,17 +95,36 @@ def _a_bug(path):
     raise ZeroDivisionError("in the figure")
 
 
-def test_a_figure_that_cannot_be_written_is_an_output_error_naming_it(tmp_path):
-    for fn, error, match in ((_disk_full, OutputError, r"cannot write '.*f\.png': No space left on device"),
-                             (_a_bug, RuntimeError, r"the figure f\.png could not be drawn")):
-        jobs = FigureJobs(["f.png"])
-        try:
+def _figure_failures(tmp_path) -> list[str]:
+    """The two failures of a figure, through an output folder: an OSError (a full disk) is an
+    OutputError naming the figure; anything else (a bug) is an error that says so."""
+    jobs = FigureJobs(["f.png"])
+    seen = []
+    try:
+        for fn, error, match in ((_disk_full, OutputError, r"cannot write '.*f\.png': No space left on device"),
+                                 (_a_bug, (RuntimeError, ZeroDivisionError), r"the figure f\.png could not be drawn"
+                                                                             r"|in the figure")):
             with OutputFolder(tmp_path / fn.__name__) as folder:
-                with pytest.raises(error, match=match):
+                with pytest.raises(error, match=match) as exc:
                     folder.add("f.png", lambda path: jobs.draw("f.png", fn, path))
                     folder.settle(jobs.wait)
-        finally:
+                seen.append(type(exc.value).__name__)
             jobs.close()
+            jobs = FigureJobs(["f.png"])
+        return seen + [str(jobs.beside)]
+    finally:
+        jobs.close()
+
+
+def test_a_figure_that_cannot_be_written_is_an_output_error_naming_it(tmp_path):
+    """Drawn here (a process with threads, as a pytest-xdist worker, forks no helper) and by
+    a helper (a fresh process with one thread)."""
+    here = _figure_failures(tmp_path / "here")
+    beside = _python("import sys, pathlib, tempfile\n"
+                     "from tests.master.test_run_cost import _figure_failures\n"
+                     "print(_figure_failures(pathlib.Path(tempfile.mkdtemp())))")
+    assert beside == "['OutputError', 'RuntimeError', 'True']"
+    assert here[:1] == ["OutputError"] and here[1] in ("RuntimeError", "ZeroDivisionError")
 
 
 def _estimate(summary):
