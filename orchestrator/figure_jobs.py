@@ -43,8 +43,9 @@ def _helper(conn, others, parent: int) -> None:
         os.nice(19)  # the cores the run and its companions leave idle, not theirs
     except OSError:
         pass
-    from .plots import pyplot
+    from .plots import pyplot, warm_up
     pyplot()
+    warm_up()
     try:
         while not conn.poll(0.5):
             if os.getppid() != parent:  # the run's process ended without a word

@@ -7,7 +7,7 @@ import numpy as np
 
 from .stats import lowpass
 
-__all__ = ["pyplot", "pixel_envelope", "contact_force_figure", "DPI", "PNG_OPTIONS"]
+__all__ = ["pyplot", "warm_up", "pixel_envelope", "contact_force_figure", "DPI", "PNG_OPTIONS"]
 
 #: The resolution of the run's figures [dots per inch]
 DPI = 110
@@ -22,6 +22,19 @@ def pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
+
+
+def warm_up() -> None:
+    """Draw a small figure into memory: what a process's first figure costs besides itself
+    (the fonts found and loaded, the glyphs rendered, the PNG writer loaded) is then paid."""
+    import io
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(2, 1.5))
+    ax.plot([0, 1], [0, 1], label="x [m] 0123456789")
+    ax.set_title("warm-up", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.savefig(io.BytesIO(), dpi=DPI, format="png", pil_kwargs=PNG_OPTIONS)
+    plt.close(fig)
 
 
 def pixel_envelope(x, y, pixels: int):

@@ -187,6 +187,8 @@ class Iterative(Algorithm):
         inputs (the connections' factors included). Plain lists: the systems are a few
         contact points, where numpy's call overhead would cost more than the arithmetic."""
         n = len(self._torn_slots)
+        if n == 1:
+            return self._interface_derivative()
         zero = [0.0] * n
         d_out = {}
         for node, slots, index in self._plan:
@@ -208,6 +210,28 @@ class Iterative(Algorithm):
             d_out[index] = [[sum(D[o * m + s] * rows[s][c] for s in range(m)) for c in range(n)]
                             for o in range(node.n_coupled)]
         return [d_out[j][k] if j in d_out else zero for j, k in self._torn_src]
+
+    def _interface_derivative(self) -> list:
+        """:meth:`_interface_jacobian` of one torn input (one contact point), in scalars: the
+        same products and sums in the same order, without the lists."""
+        d_out = {}
+        for node, slots, index in self._plan:
+            get = self._jac.get(index)
+            if get is None:
+                continue
+            factors = node.in_factors
+            rows = [factors[s] if ti is not None else (factors[s] * d_out[j][k] if j in d_out else 0.0)
+                    for s, (ti, j, k) in enumerate(slots)]
+            D = get()
+            m = len(slots)
+            outs = []
+            for o in range(node.n_coupled):
+                acc = 0
+                for s in range(m):
+                    acc = acc + D[o * m + s] * rows[s]
+                outs.append(acc)
+            d_out[index] = outs
+        return [[d_out[j][k]] if j in d_out else [0.0] for j, k in self._torn_src]
 
     def _newton(self, U: list, r: list) -> list:
         """U - (J - I)^-1 r for the interface Jacobian J of the last sweep."""

@@ -217,7 +217,7 @@ def layout(k: int) -> dict:
                 numpy_first=k % 4 == 3, folder=k % len(FOLDERS))
 
 
-LAYOUTS = {"Pantograph3Mass": 6, "Pantograph2Mass": 2, "CatenaryASM2": 2, "CatenaryFE": 2}  # default suite
+LAYOUTS = {"Pantograph3Mass": 3, "Pantograph2Mass": 1, "CatenaryASM2": 1, "CatenaryFE": 1}  # default suite
 SLOW_LAYOUTS = 40  # per FMU, marked slow
 
 
