@@ -1,6 +1,6 @@
 """What a run costs end to end, as a user starts it, beside what its simulation costs; prints JSON.
 
-    python benchmarks/end_to_end.py [--pcosim EXE] [--repeat N] [--skip-fe]
+    python benchmarks/end_to_end.py [--pcosim EXE ...] [--repeat N] [--skip-fe]
 
 Measured in one run, each a separate process started the way a user starts it:
 
@@ -21,7 +21,9 @@ Targets: the fixed cost of asm2_single at most 2.5 B with the native FMUs and 3 
 pythonfmu FMUs; ``pcosim --help`` at most 1.5 B. Repeats of the different cases are interleaved,
 so that a change of the machine's load meets them all. The cache is a temporary folder
 (``PCOSIM_CACHE``), empty at the start. ``--pcosim`` measures another installation (e.g. a
-virtual environment's ``bin/pcosim``); its Python is the one in the same folder.
+virtual environment's ``bin/pcosim``; its Python is the one in the same folder); given more
+than once, the installations are measured in the same run, their repeats interleaved, each
+with a cache of its own, and the JSON has one block per installation.
 """
 from __future__ import annotations
 
@@ -65,36 +67,7 @@ def run_case(exe: str, scenario: str, extra, out: Path, env: dict, cwd: Path) ->
     return res
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pcosim", default=shutil.which("pcosim"), help="the pcosim command to measure")
-    ap.add_argument("--repeat", type=int, default=3, help="runs of each case after the first (best taken)")
-    ap.add_argument("--skip-fe", action="store_true", help="leave fe_single out (it takes minutes)")
-    args = ap.parse_args()
-    exe = str(Path(args.pcosim).absolute())
-    python = Path(exe).parent / "python"
-    python = str(python) if python.exists() else sys.executable
-    t_start = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="pcosim_e2e_") as tmp:
-        tmp = Path(tmp)
-        env = dict(os.environ, PCOSIM_CACHE=str(tmp / "cache"))
-        cwd = tmp / "work"
-        cwd.mkdir()
-        bare = [python, "-c", "import numpy, scipy.linalg"]
-        B = min(timed(bare, env, cwd) for _ in range(args.repeat + 2))
-        help_s = min(timed([exe, "--help"], env, cwd) for _ in range(args.repeat + 2))
-        build_s = timed([exe, "build"], env, cwd)
-        cases = list(CASES)
-        first = {name: run_case(exe, sc, extra, cwd / name, env, cwd)["wall_s"] for name, sc, extra in cases}
-        runs: dict[str, list] = {name: [] for name, _, _ in cases}
-        for _ in range(args.repeat):
-            for name, sc, extra in cases:
-                runs[name].append(run_case(exe, sc, extra, cwd / name, env, cwd))
-        if not args.skip_fe:
-            name, sc, extra = FE_CASE
-            r = run_case(exe, sc, extra, cwd / name, env, cwd)
-            first[name] = r["wall_s"]
-            runs[name] = [r]
+def _block(exe: str, B: float, help_s: float, build_s: float, first: dict, runs: dict) -> dict:
     out_runs = {}
     for name, rs in runs.items():
         best = min(rs, key=lambda r: r["wall_s"] - r["stepping_s"])
@@ -105,22 +78,64 @@ def main() -> None:
                "real_time_whole_run": round(best["simulated_s"] / best["wall_s"], 2),
                "runs": len(rs)}
         if "timing" in best:
-            row["timing"] = best["timing"]
+            row["timing"] = {k: (round(v, 3) if isinstance(v, float) else v) for k, v in best["timing"].items()}
         if name in TARGETS:
             row["target_fixed_over_B"] = TARGETS[name]
             row["met"] = fixed / B <= TARGETS[name]
         out_runs[name] = row
-    result = {
-        "benchmark": "end_to_end",
-        "pcosim": exe,
-        "machine": {"python": platform.python_version(), "platform": platform.platform(), "cpus": os.cpu_count()},
-        "B_s": round(B, 3),
-        "help": {"wall_s": round(help_s, 3), "over_B": round(help_s / B, 2), "target_over_B": HELP_TARGET,
-                 "met": help_s / B <= HELP_TARGET},
-        "build_s": round(build_s, 2),
-        "runs": out_runs,
-        "benchmark_wall_s": round(time.perf_counter() - t_start, 1),
-    }
+    return {"pcosim": exe, "B_s": round(B, 3),
+            "help": {"wall_s": round(help_s, 3), "over_B": round(help_s / B, 2), "target_over_B": HELP_TARGET,
+                     "met": help_s / B <= HELP_TARGET},
+            "build_s": round(build_s, 2), "runs": out_runs}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pcosim", action="append", help="a pcosim command to measure (repeatable; default: "
+                                                      "the one on PATH)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each case after the first (best taken)")
+    ap.add_argument("--skip-fe", action="store_true", help="leave fe_single out (it takes minutes)")
+    args = ap.parse_args()
+    exes = [str(Path(e).absolute()) for e in (args.pcosim or [shutil.which("pcosim")])]
+    t_start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="pcosim_e2e_") as tmp:
+        tmp = Path(tmp)
+        cwd = tmp / "work"
+        cwd.mkdir()
+        envs, pythons = {}, {}
+        for i, exe in enumerate(exes):
+            envs[exe] = dict(os.environ, PCOSIM_CACHE=str(tmp / f"cache{i}"))
+            py = Path(exe).parent / "python"
+            pythons[exe] = str(py) if py.exists() else sys.executable
+        B = {e: [] for e in exes}
+        helps = {e: [] for e in exes}
+        for _ in range(args.repeat + 2):
+            for e in exes:
+                B[e].append(timed([pythons[e], "-c", "import numpy, scipy.linalg"], envs[e], cwd))
+                helps[e].append(timed([e, "--help"], envs[e], cwd))
+        build = {e: timed([e, "build"], envs[e], cwd) for e in exes}
+        cases = list(CASES)
+        first = {e: {} for e in exes}
+        runs = {e: {name: [] for name, _, _ in cases} for e in exes}
+        for name, sc, extra in cases:
+            for i, e in enumerate(exes):
+                first[e][name] = run_case(e, sc, extra, cwd / f"{i}_{name}", envs[e], cwd)["wall_s"]
+        for _ in range(args.repeat):
+            for name, sc, extra in cases:
+                for i, e in enumerate(exes):
+                    runs[e][name].append(run_case(e, sc, extra, cwd / f"{i}_{name}", envs[e], cwd))
+        if not args.skip_fe:
+            name, sc, extra = FE_CASE
+            for i, e in enumerate(exes):
+                r = run_case(e, sc, extra, cwd / f"{i}_{name}", envs[e], cwd)
+                first[e][name] = r["wall_s"]
+                runs[e][name] = [r]
+    blocks = [_block(e, min(B[e]), min(helps[e]), build[e], first[e], runs[e]) for e in exes]
+    result = {"benchmark": "end_to_end",
+              "machine": {"python": platform.python_version(), "platform": platform.platform(),
+                          "cpus": os.cpu_count()},
+              **(blocks[0] if len(blocks) == 1 else {"installations": blocks}),
+              "benchmark_wall_s": round(time.perf_counter() - t_start, 1)}
     print(json.dumps(result, indent=2))
 
 
