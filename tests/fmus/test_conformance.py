@@ -218,7 +218,7 @@ def layout(k: int) -> dict:
 
 
 LAYOUTS = {"Pantograph3Mass": 3, "Pantograph2Mass": 1, "CatenaryASM2": 1, "CatenaryFE": 1}  # default suite
-SLOW_LAYOUTS = 40  # per FMU, marked slow
+ALL_LAYOUTS = {"Pantograph3Mass": 46, "Pantograph2Mass": 42, "CatenaryASM2": 42, "CatenaryFE": 42}  # the rest slow
 
 
 #: sequences also run under valgrind: in the default suite, then marked slow (CatenaryASM2's
@@ -236,7 +236,7 @@ def _cases():
     for fmu in FMUS:
         for name in {**SEQUENCES, **EXTRA.get(fmu, {})}:
             out.append(pytest.param((fmu, name, None, None), id=f"{fmu}-{name}"))
-        for k in range(LAYOUTS[fmu] + SLOW_LAYOUTS):
+        for k in range(ALL_LAYOUTS[fmu]):
             out.append(pytest.param((fmu, "life_cycle", k, None), id=f"{fmu}-life_cycle-layout{k}",
                                     marks=[slow] if k >= LAYOUTS[fmu] else []))
     for fmu, name in VALGRIND + SLOW_VALGRIND:
