@@ -82,9 +82,10 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     recorded = _recorded(sc)
     _check_record_size(sc, n_steps, len(recorded))
     run = _Run(sc, paths, couplings, algo, sc.warnings(paths), t_setup, write_plots, started)
-    companions, no_estimate = _start_companions(sc, paths, build_dir)
-    run.figures = FigureJobs(_figure_names(sc, paths) if out_dir is not None and write_plots else [])
+    companions = None
     try:
+        companions, no_estimate = _start_companions(sc, paths, build_dir)
+        run.figures = FigureJobs(_figure_names(sc, paths) if out_dir is not None and write_plots else [])
         with (OutputFolder(out_dir) if out_dir is not None else nullcontext()) as folder, \
                 Interrupts() as interrupts, blas_threads():
             # from here on, Ctrl-C (SIGTERM, SIGHUP) ends the run between FMU calls
@@ -102,7 +103,8 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     finally:
         if companions is not None:
             companions.cancel()
-        run.figures.close()
+        if run.figures is not None:
+            run.figures.close()
     return result
 
 
