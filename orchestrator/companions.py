@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import multiprocessing
 import sys
-import threading
 from pathlib import Path
 from typing import Callable
 
+from . import forking
 from .build import source_digest
 from .fmi import model_info
 from .ticks import to_ticks
@@ -60,11 +60,6 @@ def companion_factors(sc) -> list[int]:
             break
         out.append(k)
     return out
-
-
-def _can_fork() -> bool:
-    return ("fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
-            and not multiprocessing.current_process().daemon)
 
 
 def _run_all(runner, scs: dict, build_dir) -> dict:
@@ -112,14 +107,12 @@ class Companions:
         self._process = self._pool = self._jobs = self._conn = None
         self.failed_start = ""
         safe = all(in_process_safe(p) for p in paths.values())
-        self.mode = ("forked" if _can_fork() else "here") if safe else "fresh"
+        self.mode = ("forked" if forking.can_fork() else "here") if safe else "fresh"
         if not self.factors:
             return
         if self.mode == "forked":
-            ctx = multiprocessing.get_context("fork")
+            ctx = forking.fork_context()
             self._conn, child = ctx.Pipe(duplex=False)
-            sys.stdout.flush()  # what is buffered here must not be written again by the copy
-            sys.stderr.flush()
             self._process = ctx.Process(target=_forked, args=(runner, self.scs, self.build_dir, child, self._conn),
                                         name="pcosim-companions", daemon=True)
             self._process.start()

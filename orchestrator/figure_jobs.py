@@ -12,21 +12,15 @@ ends early stops them.
 """
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
-import sys
-import threading
 import traceback
 from pathlib import Path
 from typing import Callable
 
+from . import forking
+
 __all__ = ["FigureJobs"]
-
-
-def _can_fork() -> bool:
-    return ("fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
-            and not multiprocessing.current_process().daemon)
 
 
 def _helper(conn, others, parent: int) -> None:
@@ -77,11 +71,9 @@ class FigureJobs:
     def __init__(self, names: list[str]):
         self._helpers: dict[str, tuple] = {}
         self._pending: list[str] = []
-        if not names or not _can_fork():
+        if not names or not forking.can_fork():
             return
-        ctx = multiprocessing.get_context("fork")
-        sys.stdout.flush()  # what is buffered here must not be written again by a helper
-        sys.stderr.flush()
+        ctx = forking.fork_context()
         ours = []
         for name in names:
             mine, theirs = ctx.Pipe()

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from orchestrator import companions as companions_module
+from orchestrator import forking
 from orchestrator.figure_jobs import FigureJobs
 from orchestrator.output import OutputError, OutputFolder, write_csv
 from orchestrator.plots import pixel_envelope
@@ -162,9 +163,10 @@ def test_the_command_line_run_forks_its_companions_draws_beside_and_reports_its_
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     forked = _estimate(s)
 
-    for mode, patch in (("here", ("_can_fork", lambda: False)), ("fresh", ("in_process_safe", lambda p: False))):
+    for mode, target, patch in (("here", forking, ("can_fork", lambda: False)),
+                                ("fresh", companions_module, ("in_process_safe", lambda p: False))):
         with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(companions_module, *patch)
+            mp.setattr(target, *patch)
             r = run_scenario(short_single, build_dir=fmu_dir, progress=False, write_plots=False)
         info, est = _estimate(r.summary)
         assert info["companion_mode"] == mode
