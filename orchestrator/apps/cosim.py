@@ -128,7 +128,8 @@ def run_and_report(scenario_path, a, out: Path) -> int:
     for w in s["warnings"]:
         print(f"pcosim: warning: {w}", file=sys.stderr)
     print(f"  wrote {', '.join(s.get('files', []))} to {out}")
-    print(timing_line(s.get("timing")))
+    if s.get("timing"):
+        print(timing_line(s["timing"]))
     if res.late_signal:
         print(f"pcosim: {signal.Signals(res.late_signal).name} arrived while the files were written: they were "
               "finished first", file=sys.stderr)
