@@ -3,9 +3,14 @@
 matplotlib's import and the drawing of a figure cost a run more than its other outputs
 together. :class:`FigureJobs` starts one helper process per figure when the run starts (a
 fork of this process, where the system has fork and this process has one thread): it
-imports matplotlib while the run sets up and steps, at the lowest priority (on the cores the
-run and its companion runs leave idle), then waits for its figure's data, draws it and says
-so. The figures are then drawn side by side while the run writes its other files. Where no helper can be started, each figure is drawn here when it is handed over.
+imports matplotlib while the run sets up and steps, then waits for its figure's data, draws
+it and says so. The figures are then drawn side by side while the run writes its other
+files. Where no helper can be started, each figure is drawn here when it is handed over.
+
+The helpers run at the run's own priority: at a lower one they would get no core while
+other work keeps the machine busy (a second run, a test suite), and the run, which waits for
+its figures, would wait for that work to end; at the same priority the run's whole time is
+the same on an idle machine (its stepping shares the cores with the helpers' import).
 
 Helpers ignore Ctrl-C and SIGHUP (the run itself decides what a signal ends); a run that
 ends early stops them.
@@ -33,10 +38,6 @@ def _helper(conn, others, parent: int) -> None:
     for name in ("SIGINT", "SIGHUP"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
-    try:
-        os.nice(19)  # the cores the run and its companions leave idle, not theirs
-    except OSError:
-        pass
     from .plots import pyplot, warm_up
     pyplot()
     warm_up()

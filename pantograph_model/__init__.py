@@ -1,4 +1,4 @@
-"""Lumped pantograph models (numpy/scipy only, no FMI).
+"""Lumped pantograph models (numpy only, no FMI).
 
 :class:`PantographParameters` (typed, SI units, TOML), the chain's matrices and receptance
 Hp (:class:`LumpedPantograph`, Eq. 18) and its exact time stepping in penalty contact
@@ -6,8 +6,7 @@ Hp (:class:`LumpedPantograph`, Eq. 18) and its exact time stepping in penalty co
 """
 from pcosim_base.lazy import lazy_exports
 
-#: The public names and the module of each, imported when first used (the parameters and the
-#: receptance need no scipy; the time stepping does).
+#: The public names and the module of each, imported when first used.
 _EXPORTS = {"PantographDynamics": ".dynamics", "LumpedPantograph": ".lumped",
             **dict.fromkeys(("PantographParameters", "SEED_PANTOGRAPH", "EN50318_PANTOGRAPH", "SEED_UPLIFT",
                              "MAX_STATIC_UPLIFT"), ".parameters")}

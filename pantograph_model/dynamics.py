@@ -10,7 +10,7 @@ a switch inside a step is located by bisection on the gap and the step is split 
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
+from pcosim_base.matrix_exponential import expm
 
 from .lumped import LumpedPantograph
 from .parameters import PantographParameters

@@ -49,17 +49,20 @@ def test_lazy_names_are_there_and_unknown_ones_are_attribute_errors():
         cm.nothing
 
 
-def test_a_native_run_loads_no_scipy(tmp_path):
-    """With its native FMUs exported, a run of asm2_single (6 s: the closed form needs 4
-    spans in the window), its statistics, error estimate and closed-form check included,
-    never imports scipy."""
+@pytest.mark.parametrize("native", [True, False], ids=["native", "pythonfmu"])
+def test_an_asm2_run_loads_no_scipy(native):
+    """A run of asm2_single (6 s: the closed form needs 4 spans in the window) with the native
+    FMUs (exported first) or with the pythonfmu ones, which run in this process, its
+    statistics, error estimate and closed-form check included, never imports scipy."""
     from orchestrator.native import native_scenario
-    native_scenario(load_scenario(SINGLE))  # exported into the session's cache here
+    if native:
+        native_scenario(load_scenario(SINGLE))  # exported into the session's cache here
+    swap = "native_scenario" if native else ""
     out = _python("import sys\n"
                   "from orchestrator.native import native_scenario\n"
                   "from orchestrator.run import run_scenario\n"
                   "from orchestrator.scenario import load_scenario\n"
-                  f"sc = native_scenario(load_scenario({str(SINGLE)!r})).with_run(stop_time=6.0)\n"
+                  f"sc = {swap}(load_scenario({str(SINGLE)!r})).with_run(stop_time=6.0)\n"
                   "sc = sc.with_evaluation(start=2.0)\n"
                   "r = run_scenario(sc, progress=False, write_plots=False)\n"
                   "assert r.summary['closed_form']['applies'] and 'error_estimate' in r.summary, r.summary\n"
