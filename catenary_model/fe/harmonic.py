@@ -39,17 +39,45 @@ def contact_field(model: FEModel, u: np.ndarray, x) -> np.ndarray:
     return np.sum(N * vals, axis=0)
 
 
+#: windowed_dft's block length: the sums run as blocks of this many samples, each the
+#: product of a table of B phase factors with the block (one matrix product for all blocks and
+#: wavelengths), times the phase at the block's start
+_DFT_BLOCK = 64
+
+
 def windowed_dft(w: np.ndarray, dx: float, lam, M: int = 7) -> np.ndarray:
-    """W_lambda = (2/N) |sum_{n=1..N} w(n) exp(-2 pi i n M / N)|, N = M lambda / dx (Eqs. 38-40)."""
+    """W_lambda = (2/N) |sum_{n=1..N} w(n) exp(-2 pi i n M / N)|, N = M lambda / dx (Eqs. 38-40).
+
+    With z = exp(-2 pi i M / N) and n = b B + m + 1 (blocks of B = _DFT_BLOCK samples), the sum
+    is sum_b z^(b B) sum_m w(b B + m + 1) z^(m + 1): the inner sums of all whole blocks of all
+    wavelengths are one matrix product, the last partial block of each is added apart. Every
+    phase factor is an exponential of its own angle (none is a power of another), so the
+    rounding is that of the direct sum."""
     lam = np.atleast_1d(np.asarray(lam, dtype=float))
-    out = np.empty(lam.size)
-    for j, L in enumerate(lam):
-        N = int(round(M * L / dx))
-        if N < 2 or N > w.size:
-            out[j] = np.nan
-            continue
-        n = np.arange(1, N + 1)
-        out[j] = 2.0 / N * abs(np.sum(w[:N] * np.exp(-2j * np.pi * n * M / N)))
+    w = np.asarray(w, dtype=float)
+    out = np.full(lam.size, np.nan)
+    N = np.rint(M * lam / dx).astype(np.int64)
+    ok = (N >= 2) & (N <= w.size)
+    if not np.any(ok):
+        return out
+    Nk = N[ok]
+    B = _DFT_BLOCK
+    theta = -2.0 * np.pi * M / Nk  # the phase step of each wavelength
+    n_blocks = int(Nk.max()) // B + 1
+    W = np.zeros(n_blocks * B)
+    W[:min(w.size, W.size)] = w[:W.size]
+    W = W.reshape(n_blocks, B)
+    m = np.arange(B)
+    Z = np.exp(1j * np.outer(theta, m + 1))  # z^(m + 1)
+    start = np.exp(1j * np.outer(theta, B * np.arange(n_blocks)))  # z^(b B)
+    q, r = Nk // B, Nk % B  # whole blocks, samples in the last one
+    inner = Z @ W.T  # (wavelengths, blocks)
+    whole = np.arange(n_blocks)[None, :] < q[:, None]
+    total = np.sum(np.where(whole, start * inner, 0.0), axis=1)
+    rows = np.arange(Nk.size)
+    part = W[q] * Z * (m[None, :] < r[:, None])  # the last block's first r samples
+    total += start[rows, q] * part.sum(axis=1)
+    out[ok] = 2.0 / Nk * np.abs(total)
     return out
 
 

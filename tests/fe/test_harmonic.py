@@ -19,6 +19,25 @@ def test_windowed_dft_finds_a_known_wavelength():
     assert lam[np.nanargmax(windowed_dft(w, dx, lam))] == pytest.approx(13.7, abs=0.02)
 
 
+def test_windowed_dft_is_the_direct_sum_of_eqs_38_40():
+    """The blocked evaluation against the sum written out, wavelength by wavelength, for window
+    lengths below, at and across block boundaries and beyond the record (nan): equal to a
+    few units of rounding of the largest W."""
+    rng = np.random.default_rng(3)
+    dx, M = 0.05, 7
+    w = rng.standard_normal(3000)
+    lam = np.concatenate([np.linspace(0.005, 25.0, 997), [64 * dx / M, 128 * dx / M, 3000 * dx / M, 30.0]])
+    direct = np.full(lam.size, np.nan)
+    for j, L in enumerate(lam):
+        N = int(round(M * L / dx))
+        if 2 <= N <= w.size:
+            n = np.arange(1, N + 1)
+            direct[j] = 2.0 / N * abs(np.sum(w[:N] * np.exp(-2j * np.pi * n * M / N)))
+    got = windowed_dft(w, dx, lam, M)
+    assert np.array_equal(np.isnan(got), np.isnan(direct)) and np.isnan(got[-1]) and not np.isnan(got[-2])
+    assert np.nanmax(np.abs(got - direct)) <= 1e-13 * np.nanmax(direct)
+
+
 @pytest.fixture(scope="module")
 def seed_model():
     return assemble(load_design("seed"))
