@@ -46,13 +46,20 @@ def venv(tmp_path_factory):
     assert wheel.returncode == 0, wheel.stderr
     (wheel,) = wheels.glob("pcosim-*.whl")
     venv = tmp / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True, env=env)
-    pip = subprocess.run([str(venv / "bin" / "python"), "-m", "pip", "install", "-q", str(wheel)],
-                         capture_output=True, text=True, env=env)
+    # installed by this Python's pip into the venv (which then needs none of its own), without
+    # byte-compiling the dependencies (half the installation's time; they compile as they are
+    # imported); pcosim's own packages are compiled after, as pip would, so that running it
+    # writes nothing into them
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True, capture_output=True,
+                   env=env)
+    python = str(venv / "bin" / "python")
+    pip = subprocess.run([sys.executable, "-m", "pip", "--python", python, "install", "-q", "--no-compile",
+                          str(wheel)], capture_output=True, text=True, env=env)
     assert pip.returncode == 0, pip.stderr
     where = "import sysconfig; print(sysconfig.get_path('purelib'))"
-    site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", where], check=True, capture_output=True,
-                               text=True).stdout.strip())
+    site = Path(subprocess.run([python, "-c", where], check=True, capture_output=True, text=True).stdout.strip())
+    subprocess.run([python, "-m", "compileall", "-q", *(str(site / pkg) for pkg in PACKAGES)], check=True,
+                   capture_output=True, env=env)
     return venv / "bin" / "pcosim", site
 
 
