@@ -23,7 +23,7 @@ Importing this package imports none of them (nor pythonfmu).
 """
 from pathlib import Path
 
-__all__ = ["PACKAGE_DIR", "NATIVE_DIR", "SCRIPTS"]
+__all__ = ["PACKAGE_DIR", "NATIVE_DIR", "SCRIPTS", "FIT_STORE_ENV", "use_the_fit_store_named"]
 
 #: This package's folder (installed or in a checkout): the scripts and shared modules.
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -34,3 +34,17 @@ NATIVE_DIR = PACKAGE_DIR / "native"
 #: {FMU (model identifier): its script's file name}
 SCRIPTS = {"Pantograph3Mass": "pcosim_pantograph3mass.py", "Pantograph2Mass": "pcosim_pantograph2mass.py",
            "CatenaryASM2": "pcosim_catenary_asm2.py", "CatenaryFE": "pcosim_catenary_fe.py"}
+
+#: The environment variable naming a folder where ``CatenaryASM2`` keeps its receptance fits
+#: (:func:`catenary_model.realization.use_fit_store`), so that another instance, in any
+#: process, with the same parameters reads its fit instead of fitting again; unset or empty:
+#: each process fits for itself. pcosim's commands set it to the cache's ``fits`` folder.
+FIT_STORE_ENV = "PCOSIM_FIT_STORE"
+
+
+def use_the_fit_store_named() -> None:
+    """Keep this process's receptance fits in the folder :data:`FIT_STORE_ENV` names, if any."""
+    import os
+
+    from catenary_model.realization import use_fit_store
+    use_fit_store(os.environ.get(FIT_STORE_ENV, "").strip() or None)

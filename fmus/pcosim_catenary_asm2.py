@@ -81,6 +81,8 @@ class CatenaryASM2(StateAndRealIO, Fmi2Slave):
 
     def _build(self):
         import catenary_model as cm
+        from pcosim_fmus import use_the_fit_store_named
+        use_the_fit_store_named()
         try:
             self.check_parameters()
             params = cm.ASM2Parameters(T=self.T, k=self.k, mu=self.mu, alpha=self.alpha, beta=self.beta)

@@ -9,6 +9,11 @@ one another and an up-to-date one is found without rebuilding::
 
     <cache>/fmus/<digest>/Pantograph3Mass.fmu       pythonfmu FMUs
     <cache>/native/<digest>/CatenaryASM2.fmu        native FMUs
+    <cache>/fits/fit-<digest>.npz                  CatenaryASM2's receptance fits
+
+The runs name the ``fits`` folder to the FMUs they start (``PCOSIM_FIT_STORE``, see
+:data:`pcosim_fmus.FIT_STORE_ENV`): a fit made once, for one set of catenary parameters and
+one speed, is read by every later run and study case instead of being made again.
 
 ``pcosim cache`` prints where it is and what it holds; ``pcosim cache --clear`` empties it.
 """
@@ -20,7 +25,7 @@ from pathlib import Path
 
 from pcosim_base import InputError
 
-__all__ = ["CACHE_ENV", "cache_root", "cache_folder", "cache_contents", "clear_cache"]
+__all__ = ["CACHE_ENV", "cache_root", "cache_folder", "cache_contents", "clear_cache", "offer_fit_store"]
 
 #: The environment variable that overrides the cache folder.
 CACHE_ENV = "PCOSIM_CACHE"
@@ -58,6 +63,15 @@ def cache_folder(kind: str, digest: str) -> Path:
     return folder
 
 
+def offer_fit_store() -> None:
+    """Name the cache's ``fits`` folder to the catenary FMUs of this process and of the
+    processes it starts (``PCOSIM_FIT_STORE``), unless the environment names a folder already
+    (or sets it empty: no store)."""
+    from pcosim_fmus import FIT_STORE_ENV
+    if FIT_STORE_ENV not in os.environ:
+        os.environ[FIT_STORE_ENV] = str(cache_root() / "fits")
+
+
 def cache_contents() -> list[tuple[Path, int]]:
     """(FMU file, size in bytes) of every FMU in the cache, sorted by path."""
     root = cache_root()
@@ -67,11 +81,11 @@ def cache_contents() -> list[tuple[Path, int]]:
 
 
 def clear_cache() -> tuple[int, int]:
-    """Remove every cached FMU (the folders this module makes, nothing else in the cache
-    folder); returns (FMUs removed, bytes freed)."""
+    """Remove every cached FMU and fit (the folders this module makes, nothing else in the
+    cache folder); returns (FMUs removed, bytes freed by them)."""
     root = cache_root()
     items = cache_contents()
-    for kind in ("fmus", "native"):
+    for kind in ("fmus", "native", "fits"):
         folder = root / kind
         if folder.is_dir():
             try:

@@ -40,7 +40,7 @@ import pcosim_fmus
 from pcosim_base import InputError
 
 from .build import FMU_SPECS, BASE_UNITS, load_fmu_class, write_model_structure
-from .cache import cache_folder
+from .cache import cache_folder, offer_fit_store
 from .native_stamps import input_key, restamp, stamp
 
 __all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_sources",
@@ -398,6 +398,8 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
         for fmu in out.glob("*.fmu"):
             if stamp(fmu, "inputs_sha256") == key:
                 return fmu
+    offer_fit_store()
+    pcosim_fmus.use_the_fit_store_named()  # the fits made here for the data fixed at export
     ex = _prepare(name, parameters, pantograph, identifier)
     digest = _digest(ex) + ("" if compile else "-sources")
     target = out / f"{ex.identifier}.fmu"

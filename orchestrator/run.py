@@ -19,6 +19,7 @@ from pcosim_base import InputError
 from .accuracy import NOMINAL_ORDER, estimate, force_measures
 from .algorithms import Adaptive, Iterative, make_algorithm
 from .build import resolve_fmus
+from .cache import offer_fit_store
 from .companions import COMPANION_FACTORS, MODES, Companions
 from .evaluation.closed_form import closed_form_figure, closed_form_summary, may_apply
 from .execution import Execution, FmuCallTimeout, Interrupts, RunOutcome, Watchdog, blas_threads, simulate
@@ -66,6 +67,7 @@ def run_scenario(scenario: Scenario | str | Path, out_dir: str | Path | None = N
     """
     t_setup = time.perf_counter()
     started = t_setup if started is None else started
+    offer_fit_store()  # before any FMU is instantiated or companion started
     sc = scenario if isinstance(scenario, Scenario) else load_system(scenario)
     if algorithm:
         sc = sc.with_run(algorithm=algorithm)

@@ -5,9 +5,9 @@ moving-frame receptance as a rational model times a transport delay and measures
 error; :mod:`.stepper` steps the fitted poles exactly (:class:`ASM2Realization`, a
 :class:`~pcosim_base.stepping.TimeStepper`).
 """
-from .fit import ReceptanceFit, clear_fit_cache, fit_receptance, resonance_frequency_hz
+from .fit import ReceptanceFit, clear_fit_cache, fit_receptance, resonance_frequency_hz, use_fit_store
 from .stepper import ASM2Realization
 from .vectfit import RationalModel, vector_fit
 
 __all__ = ["RationalModel", "vector_fit", "ReceptanceFit", "fit_receptance", "clear_fit_cache", "resonance_frequency_hz",
-           "ASM2Realization"]
+           "use_fit_store", "ASM2Realization"]

@@ -12,8 +12,14 @@ between the pantographs. The fit is checked on a second, denser grid from 0.5 to
 """
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import tempfile
+import zipfile
 from dataclasses import astuple, dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -23,7 +29,8 @@ from ..analytic.parameters import ASM2Parameters, critical_speed
 from ..analytic.receptance import receptances
 from .vectfit import RationalModel, vector_fit
 
-__all__ = ["ReceptanceFit", "fit_receptance", "clear_fit_cache", "resonance_frequency_hz", "FIT_TOLERANCE_RANGE"]
+__all__ = ["ReceptanceFit", "fit_receptance", "clear_fit_cache", "use_fit_store", "resonance_frequency_hz",
+           "FIT_TOLERANCE_RANGE"]
 
 #: The target errors a fit may be asked for: below 1e-6 no fit of up to 40 pole pairs gets
 #: closer (the best one is returned anyway), above 10 % the receptance would be another one.
@@ -101,8 +108,80 @@ def _fit_once(f, H, h11, n_pairs, tau, n_iter):
                       f_hi_hz=60.0, direct=False)
 
 
+#: The folder fits are also kept in, for other processes (see :func:`use_fit_store`)
+_STORE: list = [None]
+
+
+def use_fit_store(folder) -> None:
+    """Keep the fits in ``folder`` too (None: only in this process's memory): a fit is a file
+    there named by the digest of its arguments and of the code that makes it (this package
+    and the closed form it fits), written whole or not at all, so that any process asking
+    for the same fit reads it instead of fitting again. A file that cannot be read is fitted
+    again; a folder that cannot be written is not used."""
+    _STORE[0] = Path(folder) if folder else None
+
+
+@lru_cache(maxsize=1)
+def _code_digest() -> str:
+    root = Path(__file__).resolve().parents[1]  # catenary_model
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        if "__pycache__" not in f.parts:
+            h.update(f.relative_to(root).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def _store_path(key: tuple) -> Path | None:
+    folder = _STORE[0]
+    if folder is None:
+        return None
+    name = hashlib.sha256(json.dumps([_code_digest(), [repr(k) for k in key]]).encode()).hexdigest()[:24]
+    return folder / f"fit-{name}.npz"
+
+
+def _load(path: Path, which: str):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            poles, residues, numbers = z["poles"], z["residues"], z["numbers"]
+        if poles.shape != residues.shape or poles.ndim != 1 or numbers.shape != (5,):
+            return None
+        d, delay, err, mag, ph = (float(x) for x in numbers)
+        return ReceptanceFit(which, RationalModel(poles, residues, d), delay, err, mag, ph)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # damaged: fitted again
+        return None
+
+
+def _save(path: Path, fit: "ReceptanceFit") -> None:
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".fit-", suffix=".npz")
+        with os.fdopen(fd, "wb") as f:
+            m = fit.model
+            np.savez(f, poles=m.poles, residues=m.residues,
+                     numbers=np.array([m.d, fit.delay, fit.max_error, fit.max_mag_error, fit.max_phase_error]))
+        os.replace(tmp, path)
+    except OSError:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+
+
 @lru_cache(maxsize=64)
 def _fit_cached(param_tuple, v, L, which, tol):
+    path = _store_path((param_tuple, v, L, which, tol))
+    fit = _load(path, which) if path is not None and path.is_file() else None
+    if fit is None:
+        fit = _fit(param_tuple, v, L, which, tol)
+        if path is not None:
+            _save(path, fit)
+    return fit
+
+
+def _fit(param_tuple, v, L, which, tol):
     params = ASM2Parameters(*param_tuple)
     f = _fit_grid(params, v)
     h11, H = _closed_form(params, v, L, which, f)
@@ -193,5 +272,6 @@ def fit_receptance(params: ASM2Parameters, v: float, which: str = "11", L: float
 
 
 def clear_fit_cache() -> None:
-    """Forget the fits made so far (:func:`fit_receptance` caches them per arguments)."""
+    """Forget the fits made so far in this process (:func:`fit_receptance` caches them per
+    arguments; a store of :func:`use_fit_store` keeps its files)."""
     _fit_cached.cache_clear()

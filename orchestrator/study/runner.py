@@ -26,6 +26,7 @@ from pathlib import Path
 from pcosim_base import InputError
 
 from ..build import resolve_fmus, source_digest
+from ..cache import offer_fit_store
 from ..output import OutputFolder
 from .execute import Executor, digest, make_executor, make_task
 from .spec import Study, StudyError, load_study
@@ -63,6 +64,7 @@ def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, sch
     row (e.g. a closed form beside the co-simulation). Ctrl-C cancels the cases not started
     and keeps those finished."""
     st = study if isinstance(study, Study) else load_study(study)
+    offer_fit_store()  # before the workers start: they inherit it
     if executor is not None:
         return _run(st, Path(out_dir), executor, force, progress, build_dir, case_columns)
     with make_executor(jobs, scheduler, dask_local) as ex:  # its workers start while the cases are prepared

@@ -85,7 +85,7 @@ def fe_scenario(design, *, x_start, stop, mesh, vk=300.0, pantograph_fmu=None, p
         insts = tuple(replace(i, fmu=str(pantograph_fmu)) if i.name == "pantograph" else i for i in sc.instances)
         conns = sc.connections + (replace(sc.connections[0], source="catenary.x_1", target="pantograph.x_contact"),)
         sc = replace(sc, instances=insts, connections=conns)
-    sc = sc.with_parameters(over).with_run(stop_time=stop, step=0.001, algorithm="iterative")
+    sc = sc.with_parameters(over).with_run(stop_time=stop, step=0.001, algorithm="iterative", error_estimate=False)
     if window is not None:
         sc = replace(sc, evaluation=replace(sc.evaluation, start=window[0], end=window[1]))
     return sc

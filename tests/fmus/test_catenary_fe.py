@@ -58,7 +58,7 @@ def test_bad_design_refused(fmu_dir):
 def test_fe_scenario_runs_with_iterative_coupling(fmu_dir, short_design, tmp_path):
     sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(short_design), "catenary.x_start": 70.0})
-    sc = sc.with_run(stop_time=1.0)
+    sc = sc.with_run(stop_time=1.0, error_estimate=False)
     res = run_scenario(sc, out_dir=tmp_path, build_dir=fmu_dir, progress=False)
     assert res.outcome.status == "completed", res.outcome.message
     F = res.data["pantograph.F_contact"]
@@ -72,7 +72,7 @@ def test_fe_run_reports_uplift_window_check_and_dropper_forces(fmu_dir, short_de
     left out; the droppers' smallest force is recorded and never negative."""
     sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(short_design), "catenary.x_start": 5.0})
-    sc = sc.with_run(stop_time=3.0)
+    sc = sc.with_run(stop_time=3.0, error_estimate=False)
     from dataclasses import replace
     sc = replace(sc, evaluation=replace(sc.evaluation, start=0.2, end=2.9))
     res = run_scenario(sc, out_dir=tmp_path, build_dir=fmu_dir, progress=False)

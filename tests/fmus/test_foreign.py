@@ -97,7 +97,7 @@ def test_a_pantograph_with_other_conventions_runs_through_transformations(foreig
     factors 1000 and -1. Gauss-Seidel at 0.2 ms: 1 % on the harmonics and sigma (measured
     0.42 %, 0.31 %; phase 0.011 rad, asked 0.02)."""
     scenario = _scenario(tmp_path, foreign_fmus / "ForeignPantographMmUp.fmu", transformed=True)
-    done = _run(scenario, tmp_path / "out", "--algorithm", "gauss-seidel", "--step", "0.0002")
+    done = _run(scenario, tmp_path / "out", "--algorithm", "gauss-seidel", "--step", "0.0002", "--no-error-estimate")
     assert done.returncode == 0, done.stderr
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["transformations"]["catenary.F_contact_1"]["factor"] == -1.0

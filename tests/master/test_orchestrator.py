@@ -97,7 +97,7 @@ def test_single_pantograph_matches_closed_form(tmp_path, fmu_dir):
 
 @pytest.mark.parametrize("L", [pytest.param(25.0, marks=pytest.mark.slow), 200.0])
 def test_two_pantographs_match_closed_form(tmp_path, fmu_dir, L):
-    sc = load_scenario(DOUBLE).with_parameters({"catenary.L": L})
+    sc = load_scenario(DOUBLE).with_parameters({"catenary.L": L}).with_run(error_estimate=False)
     res = run_scenario(sc, build_dir=fmu_dir, progress=False)
     _check_against_closed_form(res)
 
@@ -126,10 +126,11 @@ def test_a_different_pantograph_is_a_drop_in(tmp_path, fmu_dir):
     text = SINGLE.read_text().replace('fmu = "Pantograph3Mass"', 'fmu = "Pantograph2Mass"')
     p = tmp_path / "two_mass.toml"
     p.write_text(text)
-    res = run_scenario(p, build_dir=fmu_dir, progress=False)
+    res = run_scenario(load_scenario(p).with_run(error_estimate=False), build_dir=fmu_dir, progress=False)
     two = PantographParameters(m=(7.2, 15.0), c=(10.0, 90.0), k=(4200.0, 50.0))
     _check_against_closed_form(res, pantograph=two)
-    three = compare(run_scenario(SINGLE, build_dir=fmu_dir, progress=False))[0]["pantograph"][3]
+    three = compare(run_scenario(load_scenario(SINGLE).with_run(error_estimate=False), build_dir=fmu_dir,
+                                 progress=False))[0]["pantograph"][3]
     assert abs(compare(res, two)[0]["pantograph"][3] / three - 1) > 0.02  # really another pantograph
 
 
