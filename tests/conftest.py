@@ -31,16 +31,23 @@ def _locked(path: Path):
 
 @pytest.fixture(scope="session", autouse=True)
 def session_cache(tmp_path_factory):
-    """A cache folder for the test run, inherited by every process a test starts."""
-    old = os.environ.get("PCOSIM_CACHE")
+    """A cache folder for the test run, inherited by every process a test starts, with the
+    receptance fits of the run in its ``fits`` folder (for this process and the others)."""
+    from catenary_model.realization import use_fit_store
+    from pcosim_fmus import FIT_STORE_ENV
+    saved = {k: os.environ.get(k) for k in ("PCOSIM_CACHE", FIT_STORE_ENV)}
     folder = _run_folder(tmp_path_factory) / "cache"
     folder.mkdir(exist_ok=True)
     os.environ["PCOSIM_CACHE"] = str(folder)
+    os.environ[FIT_STORE_ENV] = str(folder / "fits")
+    use_fit_store(folder / "fits")
     yield os.environ["PCOSIM_CACHE"]
-    if old is None:
-        os.environ.pop("PCOSIM_CACHE", None)
-    else:
-        os.environ["PCOSIM_CACHE"] = old
+    use_fit_store(None)
+    for k, old in saved.items():
+        if old is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = old
 
 
 @pytest.fixture(scope="session")

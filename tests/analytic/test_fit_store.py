@@ -17,10 +17,11 @@ V = 250 / 3.6
 
 @pytest.fixture
 def store(tmp_path):
+    old = fit_module._STORE[0]  # the test run's own store, given back after
     use_fit_store(tmp_path / "fits")
     clear_fit_cache()
     yield tmp_path / "fits"
-    use_fit_store(None)
+    use_fit_store(old)
     clear_fit_cache()
 
 
@@ -56,16 +57,11 @@ def test_other_arguments_are_other_files(store):
     assert len(list(store.glob("fit-*.npz"))) == 2
 
 
-def test_a_folder_that_cannot_be_written_is_not_used(tmp_path):
+def test_a_folder_that_cannot_be_written_is_not_used(store, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     use_fit_store(blocker / "fits")  # below a file: cannot be made
-    clear_fit_cache()
-    try:
-        assert fit_receptance(SEED_ASM2, V).max_error < 1e-3
-    finally:
-        use_fit_store(None)
-        clear_fit_cache()
+    assert fit_receptance(SEED_ASM2, V).max_error < 1e-3
 
 
 def test_a_run_in_another_process_reads_the_fits_of_this_one(tmp_path, fmu_dir):
