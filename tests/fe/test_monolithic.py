@@ -1,5 +1,6 @@
 """The monolithic FE catenary + pantograph solver, and the co-simulation checked against it."""
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 import pytest
@@ -23,6 +24,14 @@ def _run_monolithic(model, v, x0, n_steps, offsets=(0.0,), h=1e-3):
     S = FEMonolithic(model, PantographParameters(F_static=F_M), h=h, v=v, x0=x0, offsets=offsets)
     out = np.array([S.step(h) for _ in range(n_steps)])
     return S, out
+
+
+@lru_cache(maxsize=1)
+def _monolithic_force(design: str, x0: float, n_steps: int) -> np.ndarray:
+    """The monolithic solver's contact force over the run every acceleration is compared
+    with (computed once for the three)."""
+    _, out = _run_monolithic(assemble(load_design(design)), V, x0, n_steps)
+    return out[:, 0]
 
 
 def test_static_start_stays_static():
@@ -68,7 +77,7 @@ def test_cosimulation_agrees_with_the_monolithic_solver(fmu_dir, design8, accele
     sc = load_scenario(SCENARIO_DIR / "fe_single.toml")
     sc = sc.with_parameters({"catenary.design": str(design8), "catenary.x_start": x0,
                              "catenary.F_mean": F_M, "pantograph.F_static": F_M})
-    sc = sc.with_run(stop_time=n * 1e-3, acceleration=acceleration)
+    sc = sc.with_run(stop_time=n * 1e-3, acceleration=acceleration, error_estimate=False)
     res = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     assert res.outcome.status == "completed", res.outcome.message
     assert res.summary["settings"]["acceleration"] == acceleration
@@ -78,8 +87,7 @@ def test_cosimulation_agrees_with_the_monolithic_solver(fmu_dir, design8, accele
         assert sweeps["mean"] == 2.0
     F_co = res.data["pantograph.F_contact"][1:]
     x = res.data["catenary.x_1"][1:]
-    S, out = _run_monolithic(assemble(load_design(design8)), V, x0, n)
-    F_mono = out[:, 0]
+    F_mono = _monolithic_force(str(design8), x0, n)
     w = (x > 130.0) & (x < end)
     s_co, s_mono = F_co[w].std(), F_mono[w].std()
     assert s_mono > 10.0  # a real dynamic response, not a flat line

@@ -200,7 +200,7 @@ def test_parameters_of_every_fmi2_type_are_set_with_type_checks(native_fmu, tmp_
     from orchestrator.run import run_scenario
     from pcosim_base import InputError
 
-    sc = load_scenario(_scenario(tmp_path, native_fmu)).with_run(stop_time=0.2)
+    sc = load_scenario(_scenario(tmp_path, native_fmu)).with_run(stop_time=0.2, error_estimate=False)
     good = {"pantograph.m1": 7.2, "pantograph.substeps": 20, "pantograph.integrator": "heun",
             "pantograph.clip": True, "pantograph.label": "from a scenario"}
     res = run_scenario(sc.with_parameters(good), progress=False, write_plots=False)

@@ -138,7 +138,7 @@ class _LibcosimRun:
 
 @pytest.fixture(scope="module")
 def scenario():
-    return load_scenario(SCENARIO)
+    return load_scenario(SCENARIO).with_run(error_estimate=False)
 
 
 def test_libcosim_initialises_the_pantograph_on_the_real_wire(scenario, fmu_dir):

@@ -55,7 +55,7 @@ def _libcosim(ssp, refs):
 @pytest.mark.parametrize("name", ["asm2_single", "asm2_double"])
 def test_libcosim_runs_the_exported_archive_as_our_jacobi_does(tmp_path, fmu_dir, name):
     sc = load_scenario(SCENARIO_DIR / f"{name}.toml").with_run(algorithm="jacobi", step=STEP,
-                                                                            stop_time=N * STEP)
+                                                                            stop_time=N * STEP, error_estimate=False)
     ssp = export_ssp(sc, tmp_path / f"{name}.ssp", paths=resolve_fmus(sc, fmu_dir))
     ours = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
     refs = [r.force for r in sc.pantographs]

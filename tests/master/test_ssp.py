@@ -30,7 +30,7 @@ def test_export_is_valid_ssp_1_0_and_runs_as_the_scenario_does(tmp_path, fmu_dir
     schemas; run from the archive, the system gives the scenario's results to the bit."""
     from lxml import etree
 
-    sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(stop_time=2.0)
+    sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(stop_time=2.0, error_estimate=False)
     ssp = export_ssp(sc, tmp_path / f"{name}.ssp", paths=resolve_fmus(sc, fmu_dir))
     ssd, ssv = _schema("SystemStructureDescription.xsd"), _schema("SystemStructureParameterValues.xsd")
     with zipfile.ZipFile(ssp) as z:

@@ -33,7 +33,8 @@ DEFAULT_PROFILE = "7:3.0,8:2.5"
 
 def _scenario(name, algorithm="jacobi"):
     from orchestrator.scenario import load_scenario
-    sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(algorithm=algorithm, step=STEP, stop_time=N * STEP)
+    sc = load_scenario(SCENARIOS / f"{name}.toml").with_run(algorithm=algorithm, step=STEP, stop_time=N * STEP,
+                                                            error_estimate=False)
     return sc.with_parameters({"catenary.z0_harmonics": DEFAULT_PROFILE})
 
 
