@@ -13,8 +13,10 @@ from orchestrator.study import load_study, run_study
 from tests.helpers import TEST_FMUS
 from orchestrator.shipped import SCENARIO_DIR
 
+#: asm2_single for 2 s, without the error estimate (a study's table does not show it; its
+#: companion runs would cost each case three quarters of its time again)
 BASE = (SCENARIO_DIR / "asm2_single.toml").read_text().replace("stop_time = 20.0 ", "stop_time = 2.0 ") \
-    .replace("start = 10.0 ", "start = 1.0 ")
+    .replace("start = 10.0 ", "start = 1.0 ").replace("[run]\n", "[run]\nerror_estimate = false\n", 1)
 
 SWEEP = '''title = "sweep"
 base = "base.toml"
