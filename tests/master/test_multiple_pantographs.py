@@ -65,9 +65,11 @@ def closed_form_agreement(sc, res):
 
 @pytest.mark.parametrize("n", [4, pytest.param(3, marks=pytest.mark.slow)])
 def test_n_pantographs_on_asm2_are_the_closed_form(fmu_dir, n):
-    """Measured: four pantographs, harmonics within 0.15-0.24 %, sigma within 0.07 %; three,
-    harmonics within 0.22-0.25 %, sigma within 0.07 %."""
-    sc = n_pantograph_scenario(n)
+    """25 s, evaluated from 20 s (the scenario's start): the steady state is periodic, and
+    the 5 s window gives the agreement of a 20 s one to the printed digits. Measured: four
+    pantographs, harmonics within 0.15-0.24 %, sigma within 0.07 %; three, harmonics within
+    0.22-0.25 %, sigma within 0.07 %."""
+    sc = n_pantograph_scenario(n, stop=25.0)
     res = run_scenario(sc, build_dir=fmu_dir, progress=False)
     assert res.outcome.status == "completed", res.outcome.message
     agreement, ref = closed_form_agreement(sc, res)
