@@ -25,11 +25,14 @@ def _benchmark():
 @pytest.fixture(scope="module")
 def short(fmu_dir):
     """asm2_single for 8 s, evaluated from 4 s, and its fine reference (iterative, 0.25 ms:
-    an error of ~1e-6, under 2 % of the smallest error checked here)."""
+    an error of ~1e-6, under 2 % of the smallest error checked here), run with the native
+    FMUs (the same models, within 1e-9 of the Python ones step by step: tests/native), in a
+    tenth of the time."""
+    from orchestrator.native import native_scenario
     sc = load_scenario(SCENARIO_DIR / "asm2_single.toml").with_run(stop_time=8.0)
     sc = sc.with_evaluation(start=4.0, span_length=SPAN)
-    fine = run_scenario(sc.with_run(step=0.00025, algorithm="iterative", error_estimate=False),
-                        build_dir=fmu_dir, progress=False, write_plots=False)
+    fine = run_scenario(native_scenario(sc.with_run(step=0.00025, algorithm="iterative", error_estimate=False)),
+                        progress=False, write_plots=False)
     return sc, fine
 
 
