@@ -242,31 +242,43 @@ class _Run:
         t = rec.times if rec is not None else np.zeros(0)
         self.simulated = float(t[-1] - t[0]) if t.size else 0.0
         data = {ref: rec.column(ref) for ref in rec.variables} if rec is not None else {}
-        stats = {}
-        for role in sc.pantographs if rec is not None else ():
-            stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz,
-                                                  ev.filter, ev.filter_order)
-            if role.uplift:
-                stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
-            if ev.span_length and role.position:
-                stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
-                                                                      ev.start, ev.end, ev.span_length,
-                                                                      ev.lowpass_hz, ev.filter, ev.filter_order)
-        estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
-        summary = self._summary(outcome, t, stats)
-        if estimate is not None:
-            summary["error_estimate"] = estimate
+        figures = self.figures or FigureJobs([])
+        force_figure = folder is not None and _has_force_figure(sc, t, self.write_plots)
+        if force_figure:  # handed over first: it is drawn while the run is evaluated
+            folder.add(FORCE_FIGURE, lambda path: figures.draw(FORCE_FIGURE, contact_force_figure, path, sc, t, data))
         try:
-            summary["closed_form"] = closed_form_summary(sc, self.paths, t, data, self.couplings)
-        except Exception as exc:  # a comparison that fails must not cost the run its files
-            summary["closed_form"] = {"applies": False, "reason": f"the comparison failed ({type(exc).__name__}: "
-                                                                  f"{exc}); the run's own results are unaffected"}
-        t_evaluated = time.perf_counter()
-        summary["timing"] = self._timing(outcome, t_eval, t_evaluated, None)
-        if folder is not None:
-            _write(folder, summary, sc, t, data, self.write_plots, self.figures or FigureJobs([]),
-                   lambda t_written: self._timing(outcome, t_eval, t_evaluated, t_written))
-        return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
+            stats = {}
+            for role in sc.pantographs if rec is not None else ():
+                stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz,
+                                                      ev.filter, ev.filter_order)
+                if role.uplift:
+                    stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
+                if ev.span_length and role.position:
+                    stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
+                                                                          ev.start, ev.end, ev.span_length,
+                                                                          ev.lowpass_hz, ev.filter, ev.filter_order)
+            estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
+            summary = self._summary(outcome, t, stats)
+            if estimate is not None:
+                summary["error_estimate"] = estimate
+            try:
+                summary["closed_form"] = closed_form_summary(sc, self.paths, t, data, self.couplings)
+            except Exception as exc:  # a comparison that fails must not cost the run its files
+                summary["closed_form"] = {"applies": False, "reason": f"the comparison failed ({type(exc).__name__}: "
+                                                                      f"{exc}); the run's own results are unaffected"}
+            t_evaluated = time.perf_counter()
+            summary["timing"] = self._timing(outcome, t_eval, t_evaluated, None)
+            if folder is not None:
+                _write(folder, summary, sc, t, data, self.write_plots, figures,
+                       lambda t_written: self._timing(outcome, t_eval, t_evaluated, t_written))
+            return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
+        except BaseException:
+            if force_figure:  # its helper's file is written before the folder discards what it holds
+                try:
+                    figures.wait()
+                except Exception:  # noqa: BLE001 - the first failure is the one to report
+                    pass
+            raise
 
     def _timing(self, outcome: RunOutcome, t_eval: float, t_evaluated: float, t_written: float | None) -> dict:
         """Where the run's time went [s]: ``before`` (from the command's start to this run:
@@ -366,11 +378,16 @@ class _Run:
         return summary
 
 
+def _has_force_figure(sc: Scenario, t: np.ndarray, write_plots: bool) -> bool:
+    return bool(write_plots and t.size > 8 and sc.pantographs)
+
+
 def _write(folder: OutputFolder, summary: dict, sc: Scenario, t: np.ndarray, data: dict, write_plots: bool,
            figures: FigureJobs, timing=None) -> None:
     """The run's files, each whole: the figures handed to ``figures`` first (drawn beside
-    the rest where it has helpers), the records (NumPy and CSV), the summary last, its
-    ``timing`` made by ``timing(now)`` just before it is written."""
+    the rest where it has helpers; the force figure was handed over before the evaluation),
+    the records (NumPy and CSV), the summary last, its ``timing`` made by ``timing(now)`` just
+    before it is written."""
     def npz(path):
         with open(path, "wb") as f:
             np.savez_compressed(f, time=t, **data)
@@ -379,8 +396,7 @@ def _write(folder: OutputFolder, summary: dict, sc: Scenario, t: np.ndarray, dat
         write_csv(path, ["time"] + list(data), [t] + [data[c] for c in data])
 
     files = ["results.npz", "results.csv", "summary.json"]
-    if write_plots and t.size > 8 and sc.pantographs:
-        folder.add(FORCE_FIGURE, lambda path: figures.draw(FORCE_FIGURE, contact_force_figure, path, sc, t, data))
+    if _has_force_figure(sc, t, write_plots):
         files.insert(2, FORCE_FIGURE)
     if write_plots and summary.get("closed_form", {}).get("applies"):
         folder.add(CLOSED_FORM_FIGURE, lambda path: figures.draw(CLOSED_FORM_FIGURE, closed_form_figure, path,
