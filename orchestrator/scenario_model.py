@@ -95,13 +95,13 @@ class Scenario:
                     raise ScenarioError(f"connection {c.source} -> {c.target}: no instance '{inst}'; "
                                         f"instances are {sorted(infos)}")
                 v = infos[inst].get(var)
-                valid = _listing(infos[inst], want)
                 if v is None:
                     raise ScenarioError(f"connection {c.source} -> {c.target}: instance '{inst}' has no "
-                                        f"variable '{var}'; its {want}s are {valid}")
+                                        f"variable '{var}'; its {want}s are {_listing(infos[inst], want)}")
                 if v.causality != want:
                     raise ScenarioError(f"connection {c.source} -> {c.target}: '{inst}.{var}' is "
-                                        f"{v.causality}, not an {want}; its {want}s are {valid}")
+                                        f"{v.causality}, not an {want}; its {want}s are "
+                                        f"{_listing(infos[inst], want)}")
                 if v.type != "Real":
                     raise ScenarioError(f"connection {c.source} -> {c.target}: '{inst}.{var}' is "
                                         f"{v.type}; only Real variables can be connected")

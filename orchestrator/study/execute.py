@@ -56,10 +56,22 @@ def make_task(index: int, scenario, fmu_paths: dict, blobs: dict) -> dict:
 
 
 def _blob(path: Path, blobs: dict) -> str:
-    data = path.read_bytes()
-    d = digest(data)
-    blobs.setdefault(d, data)
+    """'@<digest>/<name>' of a file, its bytes put into ``blobs``; a file read before (the same
+    path, size and modification time) whose bytes are there is not read and hashed again, as
+    every case of a study names the same FMUs."""
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    d = _DIGESTS.get(key)
+    if d is None or d not in blobs:
+        data = path.read_bytes()
+        d = digest(data)
+        blobs.setdefault(d, data)
+        _DIGESTS[key] = d
     return f"@{d}/{path.name}"
+
+
+#: the digest of each file :func:`_blob` has read, by (path, size, modification time)
+_DIGESTS: dict = {}
 
 
 _LOCK = threading.Lock()  # one case at a time per worker process

@@ -71,14 +71,28 @@ def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, sch
         return _run(st, Path(out_dir), ex, force, progress, build_dir, case_columns)
 
 
+def _shape(sc) -> tuple:
+    """What :meth:`~orchestrator.scenario_model.Scenario.validate` checks of a scenario: the
+    instances' FMUs and the names of the parameters they set, the connections, the
+    pantographs' roles and the record; not the values, which alone differ between the cases of
+    most studies."""
+    return (tuple((i.name, str(i.fmu), tuple(sorted(i.parameters))) for i in sc.instances), tuple(sc.connections),
+            tuple(sc.pantographs), tuple(sc.record))
+
+
 def _run(st: Study, out: Path, executor: Executor, force: bool, progress, build_dir, case_columns) -> StudyResult:
     cases = st.cases()
     paths = resolve_fmus(st.base, Path(build_dir) if build_dir else None)  # built once, for every case
+    checked = set()
     for c in cases:  # every case checked against the FMUs before any runs
+        shape = _shape(c.scenario)
+        if shape in checked:  # what the check reads is that of a case checked already
+            continue
         try:
             c.scenario.validate(paths)
         except InputError as exc:
             raise StudyError(f"case {c.index} ({_values_text(c.values)}): {exc}") from None
+        checked.add(shape)
     blobs: dict = {}
     tasks, keys = [], []
     # an FMU of this build is known by the digest of its sources (a rebuild of the same sources

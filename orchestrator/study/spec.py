@@ -247,12 +247,27 @@ def parse_study(data: dict, base_dir: Path, where: str = "study", path: Path | N
         known.add(name)
     if len(set(names) | {r.name for r in random} | set(derived)) != len(names) + len(random) + len(derived):
         raise StudyError(f"{where}: a quantity is both varied, drawn or derived")
-    study = Study(title=str(data.get("title", "")), base=base, base_path=base_path, varied=varied, combine=combine,
-                  random=random, n_random=int(n) if rnd else 0, seed=int(seed), derived=dict(derived), path=path)
-    total = len(study.points()) * max(1, study.n_random)
+    points = (len(varied[0].values) if combine == "zip" else math.prod(len(v.values) for v in varied)) \
+        if varied else 1
+    total = points * max(1, int(n) if rnd else 0)  # counted before any case is made
     if total > _MAX_CASES:
-        raise StudyError(f"{where}: {total} cases: at most {_MAX_CASES} in one study")
-    return study
+        raise StudyError(f"{where}: {_count(total)} cases ({' x '.join(_case_factors(varied, combine, rnd, n))}): "
+                         f"at most {_MAX_CASES} in one study")
+    return Study(title=str(data.get("title", "")), base=base, base_path=base_path, varied=varied, combine=combine,
+                 random=random, n_random=int(n) if rnd else 0, seed=int(seed), derived=dict(derived), path=path)
+
+
+def _count(x: float) -> str:
+    """A count for a message: as an integer up to 1e15, else as a power of ten."""
+    if not math.isfinite(x):
+        return "more than 1e308"
+    return f"{int(x)}" if x < 1e15 else f"{x:.1e}"
+
+
+def _case_factors(varied, combine: str, rnd, n) -> list[str]:
+    out = [f"{len(varied[0].values)} zipped"] if varied and combine == "zip" else \
+        [f"{len(v.values)} {v.name}" for v in varied]
+    return out + ([f"{n} random"] if rnd else [])
 
 
 def _variables(sc: Scenario) -> dict:
@@ -292,6 +307,8 @@ def _number(where: str, key: str, x) -> float:
 
 def _to(unit: str, target_unit: str, where: str) -> float:
     """The factor taking a value in ``unit`` to ``target_unit``."""
+    if unit == target_unit:  # in the quantity's own unit, whichever it is
+        return 1.0
     if unit not in UNITS:
         raise StudyError(f"{where}: unit {unit!r} is not one of {sorted(u for u in UNITS if u)}")
     if target_unit not in UNITS:
@@ -326,11 +343,13 @@ def _varied(t: dict, i: int, where: str, base: Scenario, variables: dict) -> Var
     if not isinstance(r, dict) or set(r) - {"start", "stop", "step", "unit"} or not {"start", "stop", "step"} <= set(r):
         raise StudyError(f"{w}: 'range' must be {{start, stop, step[, unit]}} (got {r!r})")
     a, b, h = (_number(w, k, r[k]) for k in ("start", "stop", "step"))
-    if h == 0 or (b - a) / h < -1e-9:
+    span = (b - a) / h if h != 0 else math.nan  # inf where the step is too small to count with
+    if h == 0 or span < -1e-9:
         raise StudyError(f"{w}: the range from {a:g} to {b:g} in steps of {h:g} is empty")
-    n = int(math.floor((b - a) / h + 1e-9)) + 1
-    if n > _MAX_CASES:
-        raise StudyError(f"{w}: the range has {n} values: at most {_MAX_CASES}")
+    if not span + 1 <= _MAX_CASES:
+        raise StudyError(f"{w}: the range from {a:g} to {b:g} in steps of {h:g} has "
+                         f"{_count(span + 1)} values: at most {_MAX_CASES}")
+    n = int(math.floor(span + 1e-9)) + 1
     f = _to(r.get("unit", t.get("unit", unit)), unit, w)
     return Varied(name, tuple((a + k * h) * f for k in range(n)), unit)
 
@@ -373,8 +392,21 @@ def _random(t: dict, i: int, where: str, base: Scenario, variables: dict) -> Ran
 
 # --- expressions of [derived] ------------------------------------------------------------------
 
+def _power(a, b):
+    """a ** b, computed in floating point first: an integer power of integers can have more
+    digits than there is time or memory for (10 ** 10 ** 10), a float one overflows at once
+    (OverflowError). Integers whose power is below 2^53 get the exact integer power."""
+    x = float(a) ** float(b)
+    exact = isinstance(a, int) and isinstance(b, int) and not isinstance(a, bool) and not isinstance(b, bool)
+    return a ** b if exact and b >= 0 and abs(x) < 2.0 ** 53 else x
+
+
 _OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
-        ast.Pow: operator.pow, ast.USub: operator.neg, ast.UAdd: operator.pos}
+        ast.Pow: _power, ast.USub: operator.neg, ast.UAdd: operator.pos}
+
+#: The longest expression of [derived] [characters]: far more than a formula needs, and few
+#: enough terms that checking and evaluating it stays within Python's recursion limit
+MAX_EXPRESSION = 500
 _FUNCS = {"sqrt": math.sqrt, "abs": abs, "min": min, "max": max, "round": round, "pi": math.pi}
 
 
@@ -388,10 +420,12 @@ def _dotted(node) -> str | None:
 
 
 def _parse(expr: str, where: str):
+    if len(expr) > MAX_EXPRESSION:
+        raise StudyError(f"{where}: the expression has {len(expr)} characters: at most {MAX_EXPRESSION}")
     try:
         return ast.parse(expr, mode="eval").body
-    except SyntaxError:
-        raise StudyError(f"{where}: {expr!r} is not an expression") from None
+    except (SyntaxError, RecursionError, MemoryError):  # nested too deep for Python's parser
+        raise StudyError(f"{where}: {expr[:60]!r}{'...' if len(expr) > 60 else ''} is not an expression") from None
 
 
 def _check_expression(expr: str, known: set, where: str) -> None:
@@ -441,6 +475,11 @@ def _evaluate(expr: str, values: dict, where: str):
             return ev(node.func)(*[ev(a) for a in node.args])
         raise StudyError(f"{where}: cannot evaluate {ast.dump(node)}")
     try:
-        return ev(_parse(expr, where))
+        out = ev(_parse(expr, where))
+    except OverflowError:
+        raise StudyError(f"{where}: {expr!r} overflows for {values}: a value must be finite") from None
     except (ArithmeticError, ValueError, TypeError) as exc:
         raise StudyError(f"{where}: {expr!r} cannot be evaluated for {values}: {exc}") from None
+    if isinstance(out, float) and not math.isfinite(out):
+        raise StudyError(f"{where}: {expr!r} is {out} for {values}: a value must be finite")
+    return out

@@ -23,7 +23,7 @@ from tests.helpers import REPO_ROOT
 SINGLE = (SCENARIO_DIR / "asm2_single.toml").read_text()
 FE_SINGLE = (SCENARIO_DIR / "fe_single.toml").read_text()
 SEED_DESIGN = (REPO_ROOT / "catenary_model" / "fe" / "designs" / "seed.toml").read_text()
-FAMILIES = ("cli", "scenario", "design", "profile", "fmu-file", "set")
+FAMILIES = ("cli", "scenario", "design", "profile", "fmu-file", "set", "study")
 TIMEOUT = 120  # [s] per case: the slowest case sets up an FMU and refuses within seconds
 
 
@@ -114,12 +114,45 @@ def _uniform(n: int, z=lambda i: 5.3, span: float = 65.0) -> str:
     return f"# span_length_m = {span}\n" + "".join(f"{span * i / n:.9f} {z(i)!r}\n" for i in range(n))
 
 
+STUDY = ("study", "{tmp}/study.toml", "--out", "{out}", "--build-dir", "{fmus}", "--no-progress")
+
+
+def _vary(name: str, spec: str, unit: str = "") -> str:
+    return f'[[vary]]\nname = "{name}"\n{spec}\n' + (f'unit = "{unit}"\n' if unit else "")
+
+
+def study(name: str, text: str, expect: str) -> Case:
+    """A study of asm2_single (its base next to it): refused before any case runs."""
+    return Case("study", name, STUDY, expect, {"base.toml": SINGLE, "study.toml": 'base = "base.toml"\n' + text})
+
+
 def design(name: str, text: str, expect: str) -> Case:
     return Case("design", name, ("fe", "static", "--design", "{tmp}/d.toml", "--out", "{out}"), expect,
                 {"d.toml": text})
 
 
 CASES: list[Case] = [
+    # -- study files: bounded in time and memory (counted before any case is made) ---------------
+    study("range step of the smallest double", _vary("catenary.speed", "range = { start = 250, stop = 300, step = 5e-324 }",
+                                                     "km/h"),
+          "has more than 1e308 values: at most 100000"),
+    study("a grid of 1e8 cases", "".join(_vary(n, "range = { start = 1, stop = 100, step = 1 }") for n in
+                                         ("catenary.T", "catenary.k", "pantograph.F_static", "pantograph.k_h")),
+          "100000000 cases (100 catenary.T x 100 catenary.k x 100 pantograph.F_static x 100 pantograph.k_h): "
+          "at most 100000"),
+    study("a tower of powers", '[derived]\n"catenary.F_mean" = "10**10**10"\n',
+          "[derived] 'catenary.F_mean': '10**10**10' overflows for {}: a value must be finite"),
+    study("a sum of 5001 terms", '[derived]\n"catenary.F_mean" = "' + "+".join(["1"] * 5001) + '"\n',
+          "the expression has 10001 characters: at most 500"),
+    study("2**2**2**2**2", '[derived]\n"catenary.F_mean" = "2**2**2**2**2"\n', "overflows for {}"),
+    study("a grid of 1e7 cases", "".join(_vary(n, "range = { start = 1, stop = 100, step = 1 }") for n in
+                                         ("catenary.T", "catenary.k", "pantograph.F_static"))
+          + '[random]\nn = 10\n[[random.parameters]]\nname = "pantograph.k_h"\ndistribution = "uniform"\n'
+            'low = 40000.0\nhigh = 60000.0\n',
+          "10000000 cases (100 catenary.T x 100 catenary.k x 100 pantograph.F_static x 10 random): at most 100000"),
+    study("nested parentheses", '[derived]\n"catenary.F_mean" = "' + "(" * 240 + "1" + ")" * 240 + '"\n',
+          "is not an expression"),
+    study("a derived infinity", '[derived]\n"catenary.F_mean" = "1e308 * 10"\n', "is inf for {}: a value must be finite"),
     # -- the command line itself ----------------------------------------------------------
     Case("cli", "no command", (), "the following arguments are required: COMMAND"),
     Case("cli", "unknown command", ("frobnicate",), "invalid choice: 'frobnicate'"),

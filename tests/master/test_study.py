@@ -10,6 +10,7 @@ import pytest
 
 from orchestrator.build import FmuSpec, build_fmu
 from orchestrator.study import load_study, run_study
+from orchestrator.study.spec import StudyError
 from tests.helpers import TEST_FMUS
 from orchestrator.shipped import SCENARIO_DIR
 
@@ -331,3 +332,42 @@ def test_local_workers_fork_only_a_single_threaded_client():
             "e = threading.Event()\nt = threading.Thread(target=e.wait)\nt.start()\nprint(start_method())\ne.set()\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.stdout.split() == ["fork", "spawn"], done.stderr
+
+
+def test_a_study_too_large_is_refused_before_any_case_is_made(tmp_path, fmu_dir, monkeypatch):
+    """The cases are counted from the lengths of the varied lists: a grid of 1e8 is refused
+    without the grid (or any case) being made, and so is a range of 1e308 values."""
+    from orchestrator.study import spec
+    monkeypatch.setattr(spec.Study, "points", lambda self: pytest.fail("the grid was made"))
+    monkeypatch.setattr(spec.Study, "cases", lambda self: pytest.fail("the cases were made"))
+    grid = "".join(f'[[vary]]\nname = "{n}"\nrange = {{ start = 1, stop = 100, step = 1 }}\n'
+                   for n in ("catenary.T", "catenary.k", "pantograph.F_static", "pantograph.k_h"))
+    with pytest.raises(StudyError, match=r"100000000 cases \(100 catenary.T x 100 catenary.k x 100 "
+                                         r"pantograph.F_static x 100 pantograph.k_h\): at most 100000"):
+        load_study(_study(tmp_path, 'base = "base.toml"\n' + grid))
+    tiny = '[[vary]]\nname = "catenary.speed"\nrange = { start = 250, stop = 300, step = 5e-324 }\n'
+    with pytest.raises(StudyError, match="has more than 1e308 values: at most 100000"):
+        load_study(_study(tmp_path, 'base = "base.toml"\n' + tiny))
+
+
+@pytest.mark.parametrize("expr, message", [
+    ("10**10**10", "overflows"), ("2**2**2**2**2", "overflows"), ("1e308 * 10", "is inf"),
+    ("+".join(["1"] * 5001), "the expression has 10001 characters: at most 500"),
+    ("(" * 240 + "1" + ")" * 240, "is not an expression"),
+], ids=["tower", "2^2^2^2^2", "inf", "5001 terms", "nested"])
+def test_derived_expressions_are_bounded(tmp_path, fmu_dir, expr, message):
+    """Powers are taken in floating point (an integer tower would never end), results must be
+    finite, and an expression is at most MAX_EXPRESSION characters; exact integer powers
+    stay integers."""
+    from orchestrator.study.spec import _evaluate
+    text = f'base = "base.toml"\n[derived]\n"catenary.F_mean" = "{expr}"\n'
+    with pytest.raises(StudyError, match=message):
+        load_study(_study(tmp_path, text)).cases()
+    assert _evaluate("2**10", {}, "x") == 1024 and isinstance(_evaluate("2**10", {}, "x"), int)
+    assert _evaluate("2**0.5", {}, "x") == pytest.approx(2 ** 0.5)
+
+
+def test_a_parameter_in_a_unit_the_converter_does_not_know_is_varied_in_its_own_unit(tmp_path, fmu_dir):
+    """catenary.k is in N/m2: values without a unit are in it, as the FMU takes them."""
+    st = load_study(_study(tmp_path, 'base = "base.toml"\n[[vary]]\nname = "catenary.k"\nvalues = [30000.0, 40000.0]\n'))
+    assert [c.values["catenary.k"] for c in st.cases()] == [30000.0, 40000.0]
