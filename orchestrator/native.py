@@ -43,6 +43,10 @@ from .build import FMU_SPECS, BASE_UNITS, load_fmu_class, write_model_structure
 from .cache import cache_folder, offer_fit_store
 from .native_stamps import input_key, restamp, stamp
 
+#: The longest model identifier an export takes: it names the FMU file, its binary and C
+#: symbols, which file systems and linkers bound (255 bytes for a file name)
+MAX_IDENTIFIER = 64
+
 __all__ = ["NATIVE_FMUS", "NativeExport", "export_native", "native_scenario", "native_sources",
            "compile_sources", "fmi_headers", "COMPILE_FLAGS", "CATENARY_FIXED"]
 
@@ -240,8 +244,7 @@ def _prepare(name: str, parameters: dict, pantograph: str | Path | None, identif
     else:
         raise InputError(f"unknown native FMU {name!r}; pcosim exports {sorted(NATIVE_FMUS)} natively, "
                          f"or a lumped pantograph from a TOML file")
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident):
-        raise InputError(f"the model identifier {ident!r} must be a C identifier (letters, digits, '_')")
+    _check_identifier(ident)
     table = _apply(ident, list(cls.TABLE), parameters)
     slave = _slave(cls, table)
     model_file = NATIVE_FMUS.get(base, "pcosim_pantograph.c")
@@ -276,6 +279,13 @@ def _prepare(name: str, parameters: dict, pantograph: str | Path | None, identif
     record = {"fmu": ident, "like": base, "guid": guid, "fixed_at_export": fixed, **record}
     return NativeExport(ident, base, table, dict(cls.DEPENDENCIES), fixed, cls.description, data_c, data_h,
                         model_file, record)
+
+
+def _check_identifier(ident: str) -> None:
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", ident) or len(ident) > MAX_IDENTIFIER:
+        shown = repr(ident) if len(ident) <= 80 else f"{ident[:40]!r}... ({len(ident)} characters)"
+        raise InputError(f"the model identifier {shown} must be a C identifier (letters, digits, '_') of at "
+                         f"most {MAX_IDENTIFIER} characters")
 
 
 def _model_description(ex: NativeExport, sources: list[str]) -> bytes:
@@ -385,6 +395,8 @@ def export_native(name: str = "", parameters: dict | None = None, out_dir: str |
     no fit is made to know them) is reused, unless ``force``. Bad parameters raise
     InputError (one line)."""
     parameters = dict(parameters or {})
+    if identifier is not None:  # before any folder is made
+        _check_identifier(identifier)
     key = input_key(name, parameters, pantograph, identifier, compile, [Path(__file__), *fmi_headers()])
     if out_dir:
         out = Path(out_dir)

@@ -3,7 +3,9 @@
 :class:`OutputFolder` creates the folder (and its parents) when it is entered, locks it
 against a second run (``flock`` on the folder itself, released when the process ends however
 it ends), and writes every file under a temporary name first: only when all of them are
-written are they renamed to their names, the last one given (the summary) last. A failure
+written are they renamed to their names, the last one given (the summary) last (temporary
+files that a run killed while writing left behind are removed when the next run enters the
+folder). A failure
 while writing (a full disk, a read-only folder, a file size limit) removes the temporary
 files and leaves the folder as it was, with an :class:`OutputError` naming the file and the
 cause. A folder that the run created and left empty is removed again.
@@ -13,12 +15,16 @@ from __future__ import annotations
 import errno
 import fcntl
 import os
+import re
 from pathlib import Path
 from typing import Callable
 
 from pcosim_base import InputError
 
 __all__ = ["OutputError", "OutputFolder", "make_folder", "write_csv", "CSV_ROWS_PER_WRITE"]
+
+#: The temporary name of a file being written: ``.<name>.partial-<process id>``
+_STALE = re.compile(r"\..+\.partial-\d+")
 
 #: The rows of a CSV file formatted by one operation (a block of text of some megabytes)
 CSV_ROWS_PER_WRITE = 20_000
@@ -91,7 +97,18 @@ class OutputFolder:
         if not os.access(p, os.W_OK):
             self._release()
             raise OutputError(f"{self.what} '{p}' is not writable")
+        self._remove_stale()
         return self
+
+    def _remove_stale(self) -> None:
+        """Remove the temporary files a run that was killed while writing left behind: with
+        the folder locked by this run, no other run is writing there."""
+        for f in self.path.iterdir():
+            if _STALE.fullmatch(f.name) and f.is_file():
+                try:
+                    f.unlink()
+                except OSError:
+                    pass
 
     def add(self, name: str, writer: Callable[[Path], object]) -> None:
         """Write ``name`` through ``writer`` at a temporary name in the folder."""

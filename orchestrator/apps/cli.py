@@ -59,6 +59,13 @@ def process_age() -> float:
 STARTED = time.perf_counter() - process_age()
 
 
+def folder_path(text: str) -> str:
+    """An ``--out`` value: a folder's path, not empty (an empty one would be the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"must name a folder or file (got {text!r})")
+    return text
+
+
 def _string_options(p: argparse.ArgumentParser) -> None:
     """The ASM2 string's parameters as options, defaulting to the paper's fitted values."""
     d = SEED_ASM2
@@ -109,7 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser("demo", help="the main job: build the FMUs and co-simulate the ASM2 "
                                        "single-pantograph scenario at 300 km/h")
-    demo.add_argument("--out", default="results/demo", help="output folder (default results/demo)")
+    demo.add_argument("--out", type=folder_path, default="results/demo", help="output folder (default results/demo)")
     demo.add_argument("--no-progress", action="store_true", help="no progress bar")
     demo.set_defaults(func=_app("cosim", "cmd_demo"))
 
@@ -134,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a co-simulation scenario (a shipped name, a TOML file) or an SSP archive")
     run.add_argument("scenario", help="a shipped scenario (see 'pcosim list'), e.g. asm2_single, a scenario "
                                       "file or an .ssp archive; a file that exists wins")
-    run.add_argument("--out", required=True, help="output folder for results, summary and plots")
+    run.add_argument("--out", type=folder_path, required=True, help="output folder for results, summary and plots")
     _system_options(run)
     run.add_argument("--algorithm", choices=ALGORITHMS, default=None)
     run.add_argument("--no-error-estimate", action="store_true",
@@ -153,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     exp = sub.add_parser("export", help="write a scenario as an SSP 1.0 archive with its FMUs, for other masters")
     exp.add_argument("scenario", help="a shipped scenario, a scenario file (TOML) or an SSP archive")
-    exp.add_argument("--out", required=True, help="the .ssp file to write")
+    exp.add_argument("--out", type=folder_path, required=True, help="the .ssp file to write")
     _system_options(exp)
     exp.add_argument("--native", action="store_true", help="with the native FMUs (C) for CatenaryASM2 and the pantographs")
     exp.set_defaults(func=_app("cosim", "cmd_export"))
@@ -162,7 +169,8 @@ def build_parser() -> argparse.ArgumentParser:
                                        "a study TOML)")
     stu.add_argument("study", help="a shipped study (see 'pcosim list'), e.g. asm2_speed_sweep, or a study "
                                    "file; a file that exists wins")
-    stu.add_argument("--out", required=True, help="output folder: cases/, cases.csv, study.json, plots")
+    stu.add_argument("--out", type=folder_path, required=True,
+                     help="output folder: cases/, cases.csv, study.json, plots")
     _worker_options(stu, 1)
     stu.add_argument("--force", action="store_true", help="rerun the cases already done")
     stu.add_argument("--build-dir", default=None, help="where the built FMUs are (default: the cache)")
@@ -207,12 +215,13 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--fmax-hz", type=float, default=20.0, help="harmonics kept, Omega_n < 2 pi fmax (default 20)")
     st.add_argument("--pantograph", help="TOML file with a [pantograph] table (m, c, k, k_h); default: seed 3-mass")
     _string_options(st)
-    st.add_argument("--out", help="also write contact_force.csv/.png and steady.json to this folder")
+    st.add_argument("--out", type=folder_path, help="also write contact_force.csv/.png and steady.json to this folder")
     st.add_argument("--json", action="store_true", help="print one JSON object")
     st.set_defaults(func=_app("analytic", "cmd_steady"))
 
     ad = asub.add_parser("demo", help="the paper's Figs. 4, 9, 17 as PNG plus summary.json")
-    ad.add_argument("--out", default="results/analytic_demo", help="output folder (default results/analytic_demo)")
+    ad.add_argument("--out", type=folder_path, default="results/analytic_demo",
+                    help="output folder (default results/analytic_demo)")
     ad.set_defaults(func=_app("analytic", "cmd_analytic_demo"))
 
     fe = sub.add_parser("fe", help="finite-element catenary analyses")
@@ -221,14 +230,14 @@ def build_parser() -> argparse.ArgumentParser:
                                          "k_z of a design, CSV/TXT, PNG and fe_static.json")
     fst.add_argument("--design", default="seed", help=f"a shipped design ({', '.join(PRESETS)}) or a "
                                                        "design TOML file; a file that exists wins (default seed)")
-    fst.add_argument("--out", required=True, help="output folder")
+    fst.add_argument("--out", type=folder_path, required=True, help="output folder")
     fst.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",
                      help=f"largest element length [m], in [{lo:g}, {hi:g}] (default {DEFAULT_MESH_SIZE:g})")
     fst.set_defaults(func=_app("fe_static", "cmd_fe_static"))
 
     pap = sub.add_parser("paper", help="the seed paper's FE figures beside ASM2 (static part: Figs. 7, 8, "
                                        "10-13, Table 1; dynamic part: Figs. 14-16, 18), PNG and paper.json")
-    pap.add_argument("--out", required=True, help="output folder")
+    pap.add_argument("--out", type=folder_path, required=True, help="output folder")
     pap.add_argument("--parts", default="static,dynamic", metavar="LIST",
                      help="comma-separated parts to compute (default static,dynamic; others kept in paper.json)")
     pap.add_argument("--mesh-size", type=float, default=DEFAULT_MESH_SIZE, metavar="M",

@@ -121,6 +121,10 @@ def _vary(name: str, spec: str, unit: str = "") -> str:
     return f'[[vary]]\nname = "{name}"\n{spec}\n' + (f'unit = "{unit}"\n' if unit else "")
 
 
+_GRID = "".join(_vary(n, "range = { start = 1, stop = 100, step = 1 }") for n in ("catenary.T", "catenary.k",
+                                                                                 "pantograph.F_static"))
+
+
 def study(name: str, text: str, expect: str) -> Case:
     """A study of asm2_single (its base next to it): refused before any case runs."""
     return Case("study", name, STUDY, expect, {"base.toml": SINGLE, "study.toml": 'base = "base.toml"\n' + text})
@@ -136,8 +140,7 @@ CASES: list[Case] = [
     study("range step of the smallest double", _vary("catenary.speed", "range = { start = 250, stop = 300, step = 5e-324 }",
                                                      "km/h"),
           "has more than 1e308 values: at most 100000"),
-    study("a grid of 1e8 cases", "".join(_vary(n, "range = { start = 1, stop = 100, step = 1 }") for n in
-                                         ("catenary.T", "catenary.k", "pantograph.F_static", "pantograph.k_h")),
+    study("a grid of 1e8 cases", _GRID + _vary("pantograph.k_h", "range = { start = 1, stop = 100, step = 1 }"),
           "100000000 cases (100 catenary.T x 100 catenary.k x 100 pantograph.F_static x 100 pantograph.k_h): "
           "at most 100000"),
     study("a tower of powers", '[derived]\n"catenary.F_mean" = "10**10**10"\n',
@@ -145,10 +148,8 @@ CASES: list[Case] = [
     study("a sum of 5001 terms", '[derived]\n"catenary.F_mean" = "' + "+".join(["1"] * 5001) + '"\n',
           "the expression has 10001 characters: at most 500"),
     study("2**2**2**2**2", '[derived]\n"catenary.F_mean" = "2**2**2**2**2"\n', "overflows for {}"),
-    study("a grid of 1e7 cases", "".join(_vary(n, "range = { start = 1, stop = 100, step = 1 }") for n in
-                                         ("catenary.T", "catenary.k", "pantograph.F_static"))
-          + '[random]\nn = 10\n[[random.parameters]]\nname = "pantograph.k_h"\ndistribution = "uniform"\n'
-            'low = 40000.0\nhigh = 60000.0\n',
+    study("a grid of 1e7 cases", _GRID + '[random]\nn = 10\n[[random.parameters]]\nname = "pantograph.k_h"\n'
+          'distribution = "uniform"\nlow = 40000.0\nhigh = 60000.0\n',
           "10000000 cases (100 catenary.T x 100 catenary.k x 100 pantograph.F_static x 10 random): at most 100000"),
     study("nested parentheses", '[derived]\n"catenary.F_mean" = "' + "(" * 240 + "1" + ")" * 240 + '"\n',
           "is not an expression"),
@@ -161,6 +162,12 @@ CASES: list[Case] = [
          {"S": SINGLE}),
     Case("cli", "step not a number", RUN + ("--step", "abc"), "argument --step: invalid float value: 'abc'",
          {"S": SINGLE}),
+    Case("cli", "empty --out", ("run", "{S}", "--out", ""), "--out: must name a folder or file (got '')", {"S": SINGLE}),
+    Case("cli", "blank --out", ("study", "{S}", "--out", "  "), "--out: must name a folder or file (got '  ", {"S": SINGLE}),
+    Case("cli", "a model identifier of 5000 characters", ("build", "--native", "--pantograph", "{tmp}/p.toml",
+                                                           "--name", "x" * 5000, "--dir", "{tmp}/native"),
+         "(5000 characters) must be a C identifier (letters, digits, '_') of at most 64 characters",
+         {"p.toml": '[pantograph]\nm = [6.6, 5.8, 5.8]\nc = [0.0, 0.0, 70.0]\nk = [7000.0, 14100.0, 80.0]\n'}),
     Case("cli", "step negative", RUN + ("--step", "-1"), "[run] step must be in (0, stop_time] s (got -1.0)",
          {"S": SINGLE}),
     Case("cli", "step nan", RUN + ("--step", "nan"), "[run] step must be in (0, stop_time] s (got nan)",

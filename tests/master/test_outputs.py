@@ -129,3 +129,26 @@ def test_two_runs_give_bit_identical_records(tmp_path, fmu_dir, scenario):
     assert arrays[0].keys() == arrays[1].keys() and len(arrays[0]) >= 4
     for key in arrays[0]:
         assert arrays[0][key].tobytes() == arrays[1][key].tobytes(), key
+
+
+def test_the_temporary_files_of_a_killed_run_are_removed_by_the_next(tmp_path):
+    """A process killed (SIGKILL) while it writes its first file leaves that temporary file;
+    the next run entering the folder removes it, and nothing else that is there."""
+    out = tmp_path / "out"
+    code = ("import os, signal, sys\n"
+            "from orchestrator.output import OutputFolder\n"
+            "def dies(path):\n"
+            "    path.write_bytes(b'half a file')\n"
+            "    os.kill(os.getpid(), signal.SIGKILL)\n"
+            f"with OutputFolder({str(out)!r}) as f:\n"
+            "    f.add('results.npz', dies)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=120)
+    assert done.returncode == -9
+    (left,) = [p.name for p in out.iterdir()]
+    assert left.startswith(".results.npz.partial-")
+    (out / "notes.txt").write_text("mine")
+    (out / ".results.npz.partial").write_text("not of pcosim's naming")
+    with OutputFolder(out) as folder:
+        folder.add("a.txt", lambda p: p.write_text("x"))
+        folder.commit()
+    assert sorted(p.name for p in out.iterdir()) == [".results.npz.partial", "a.txt", "notes.txt"]
