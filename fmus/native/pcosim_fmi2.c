@@ -5,9 +5,11 @@
  * model behind pcosim_model.h. This layer owns the FMI state machine, the value arrays, the
  * input checks and the FMU state (one byte image serves fmi2GetFMUstate and serialisation).
  *
- * Statuses: a refused fmi2DoStep (wrong state, step size, communication point, an input not
- * finite or beyond PC_INPUT_LIMIT, a step the model cannot take as given) returns
- * fmi2Discard with nothing changed; a model failing part-way returns fmi2Discard and every
+ * Statuses: fmi2DoStep outside the stepping state or with a step size that is not finite and
+ * > 0 returns fmi2Error (a call the calling sequence does not allow), nothing changed; a
+ * refused fmi2DoStep (a communication point that does not continue, an input not finite or
+ * beyond PC_INPUT_LIMIT, a step the model cannot take as given) returns fmi2Discard with
+ * nothing changed; a model failing part-way returns fmi2Discard and every
  * later step is refused until a saved FMU state is restored or the instance is reset; every
  * other refused call returns fmi2Error with nothing changed. Each refusal is logged first,
  * naming the call and the variable. The getters answer in every state; fmi2Terminate is
@@ -433,16 +435,22 @@ static fmi2Status refuse_step(Instance *c, const char *reason) {
     return fmi2Discard;
 }
 
+/* A step the calling sequence does not allow (FMI 2.0: fmi2Error), the instance unchanged. */
+static fmi2Status misused_step(Instance *c, const char *reason) {
+    logf_(c, fmi2Error, "logStatusError", "fmi2DoStep refused: %s", reason);
+    return fmi2Error;
+}
+
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Instance *c = (Instance *)comp;
     char msg[PC_MSG_LEN];
     int rc;
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!c) return fmi2Error;
-    if (c->state != ST_STEPPING) return refuse_step(c, where(c));
+    if (c->state != ST_STEPPING) return misused_step(c, where(c));
     if (!(isfinite(h) && h > 0.0)) {
         snprintf(msg, sizeof msg, "the communication step size must be finite and > 0 s (got %g)", h);
-        return refuse_step(c, msg);
+        return misused_step(c, msg);
     }
     if (!isfinite(t) || fabs(t - c->next_t) > 1e-9 * (fabs(c->next_t) > 1.0 ? fabs(c->next_t) : 1.0)) {
         snprintf(msg, sizeof msg, "the communication point t = %.17g s does not continue from %s, t = %.17g s", t,

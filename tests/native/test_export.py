@@ -209,3 +209,30 @@ def test_an_export_from_the_same_inputs_is_found_without_fitting_anything(tmp_pa
         export_native("CatenaryASM2", {"speed": 260 / 3.6}, compile=False)
     with pytest.raises(AssertionError, match="made again"):
         export_native("CatenaryASM2", {"speed": 250 / 3.6}, compile=False, force=True)
+
+
+def test_a_step_the_calling_sequence_does_not_allow_is_fmi2error_and_changes_nothing(native_pantographs):
+    """FMI 2.0: fmi2DoStep before initialisation, or with a step size that is not > 0, is
+    fmi2Error (not fmi2Discard), logged; the instance then steps as if it had not been called."""
+    from fmpy.fmi1 import FMICallException
+    path = native_pantographs["Pantograph3Mass"]
+    d = Driver(path)
+    with pytest.raises(FMICallException) as info:
+        d.fmu.doStep(0.0, 1e-3)  # before initialisation
+    assert info.value.status == 3
+    d.fmu.freeInstance()
+    runs = []
+    for misuse in (False, True):
+        d = Driver(path)
+        d.init(inputs={"z_wire": 5.3})
+        if misuse:
+            for h in (0.0, -1e-3, float("nan")):
+                with pytest.raises(FMICallException) as info:
+                    d.fmu.doStep(0.0, h)
+                assert info.value.status == 3
+            assert any(s == 3 and "step size must be finite and > 0" in t for s, t in d.log), d.log
+        for k in range(50):
+            d.step(1e-3, z_wire=5.3 + 0.01 * np.sin(0.1 * k))
+        runs.append(d.reals(["F_contact", "z_head"]))
+        d.free()
+    assert np.array_equal(runs[0], runs[1])
