@@ -238,7 +238,7 @@ class _Run:
     def finish(self, outcome: RunOutcome, rec: Recorder | None, folder: OutputFolder | None) -> RunResult:
         """The statistics and the summary; the files written when there is a ``folder``."""
         t_eval = time.perf_counter()
-        sc, ev = self.sc, self.sc.evaluation
+        sc = self.sc
         t = rec.times if rec is not None else np.zeros(0)
         self.simulated = float(t[-1] - t[0]) if t.size else 0.0
         data = {ref: rec.column(ref) for ref in rec.variables} if rec is not None else {}
@@ -247,31 +247,10 @@ class _Run:
         if force_figure:  # handed over first: it is drawn while the run is evaluated
             folder.add(FORCE_FIGURE, lambda path: figures.draw(FORCE_FIGURE, contact_force_figure, path, sc, t, data))
         try:
-            stats = {}
-            for role in sc.pantographs if rec is not None else ():
-                stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz,
-                                                      ev.filter, ev.filter_order)
-                if role.uplift:
-                    stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
-                if ev.span_length and role.position:
-                    stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
-                                                                          ev.start, ev.end, ev.span_length,
-                                                                          ev.lowpass_hz, ev.filter, ev.filter_order)
-            estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
-            summary = self._summary(outcome, t, stats)
-            if estimate is not None:
-                summary["error_estimate"] = estimate
-            try:
-                summary["closed_form"] = closed_form_summary(sc, self.paths, t, data, self.couplings)
-            except Exception as exc:  # a comparison that fails must not cost the run its files
-                summary["closed_form"] = {"applies": False, "reason": f"the comparison failed ({type(exc).__name__}: "
-                                                                      f"{exc}); the run's own results are unaffected"}
-            t_evaluated = time.perf_counter()
-            summary["timing"] = self._timing(outcome, t_eval, t_evaluated, None)
+            stats, summary, t_evaluated = self._evaluate(outcome, t, data if rec is not None else None, t_eval)
             if folder is not None:
                 _write(folder, summary, sc, t, data, self.write_plots, figures,
                        lambda t_written: self._timing(outcome, t_eval, t_evaluated, t_written))
-            return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
         except BaseException:
             if force_figure:  # its helper's file is written before the folder discards what it holds
                 try:
@@ -279,6 +258,36 @@ class _Run:
                 except Exception:  # noqa: BLE001 - the first failure is the one to report
                     pass
             raise
+        return RunResult(sc, outcome, t, data, stats, summary, folder.path if folder is not None else None)
+
+    def _evaluate(self, outcome: RunOutcome, t: np.ndarray, data: dict | None, t_eval: float) -> tuple:
+        """(statistics, summary, the time the evaluation ended): EN 50317 statistics of each
+        pantograph (none without a record, ``data`` None), the error estimate, the
+        closed-form check and the timing so far."""
+        sc, ev = self.sc, self.sc.evaluation
+        stats = {}
+        for role in sc.pantographs if data is not None else ():
+            stats[role.name] = en50317_statistics(t, data[role.force], ev.start, ev.end, ev.lowpass_hz,
+                                                  ev.filter, ev.filter_order)
+            if role.uplift:
+                stats[role.name]["uplift_max_m"] = window_max(t, data[role.uplift], ev.start, ev.end)
+            if ev.span_length and role.position:
+                stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
+                                                                      ev.start, ev.end, ev.span_length,
+                                                                      ev.lowpass_hz, ev.filter, ev.filter_order)
+        data = data if data is not None else {}
+        estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
+        summary = self._summary(outcome, t, stats)
+        if estimate is not None:
+            summary["error_estimate"] = estimate
+        try:
+            summary["closed_form"] = closed_form_summary(sc, self.paths, t, data, self.couplings)
+        except Exception as exc:  # a comparison that fails must not cost the run its files
+            summary["closed_form"] = {"applies": False, "reason": f"the comparison failed ({type(exc).__name__}: "
+                                                                  f"{exc}); the run's own results are unaffected"}
+        t_evaluated = time.perf_counter()
+        summary["timing"] = self._timing(outcome, t_eval, t_evaluated, None)
+        return stats, summary, t_evaluated
 
     def _timing(self, outcome: RunOutcome, t_eval: float, t_evaluated: float, t_written: float | None) -> dict:
         """Where the run's time went [s]: ``before`` (from the command's start to this run:
