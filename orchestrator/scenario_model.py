@@ -38,13 +38,15 @@ class Scenario:
 
     def with_parameters(self, overrides: dict[str, object]) -> "Scenario":
         """A copy with 'instance.parameter' values replaced (e.g. from ``--set``)."""
-        insts = {i.name: dict(i.parameters) for i in self.instances}
+        names = {i.name for i in self.instances}
+        changed: dict[str, dict] = {}
         for key, value in overrides.items():
             inst, var = split_ref(key)
-            if inst not in insts:
-                raise ScenarioError(f"--set {key}: no instance '{inst}'; instances are {sorted(insts)}")
-            insts[inst][var] = value
-        return replace(self, instances=tuple(replace(i, parameters=insts[i.name]) for i in self.instances))
+            if inst not in names:
+                raise ScenarioError(f"--set {key}: no instance '{inst}'; instances are {sorted(names)}")
+            changed.setdefault(inst, {})[var] = value
+        return replace(self, instances=tuple(Instance(i.name, i.fmu, {**i.parameters, **changed[i.name]})
+                                             if i.name in changed else i for i in self.instances))
 
     def to_dict(self) -> dict:
         """The scenario as the data :func:`parse_scenario` reads (JSON- and TOML-able)."""

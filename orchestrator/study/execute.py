@@ -25,7 +25,7 @@ import threading
 import time
 from pathlib import Path
 
-__all__ = ["digest", "make_task", "run_task", "make_executor", "start_method", "Executor", "SerialExecutor",
+__all__ = ["digest", "make_task", "blob_ref", "run_task", "make_executor", "start_method", "Executor", "SerialExecutor",
            "ProcessExecutor",
            "DaskExecutor", "WARM_MODULES", "LOCAL_WORKER_ENVIRON"]
 
@@ -37,25 +37,27 @@ def digest(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def make_task(index: int, scenario, fmu_paths: dict, blobs: dict) -> dict:
+def make_task(index: int, scenario, fmus: dict, blobs: dict) -> dict:
     """The task of case ``index``: the scenario's data with each instance's FMU and each
     parameter naming an existing file replaced by '@<digest>/<name>'; the bytes go into
-    ``blobs`` (digest -> bytes, shared by all tasks)."""
+    ``blobs`` (digest -> bytes, shared by all tasks). ``fmus``: each instance's FMU file, or
+    its reference made already (by :func:`blob_ref`, for the many cases of one study)."""
     data = scenario.to_dict()
     refs = []
     for inst in data["instances"]:
-        inst["fmu"] = _blob(Path(fmu_paths[inst["name"]]), blobs)
+        f = fmus[inst["name"]]
+        inst["fmu"] = f if isinstance(f, str) and f.startswith("@") else blob_ref(Path(f), blobs)
         refs.append(inst["fmu"])
         for key, value in inst["parameters"].items():
             if isinstance(value, str) and value and not value.startswith("@"):
                 p = Path(value) if Path(value).is_absolute() else scenario.base_dir / value
                 if p.is_file():
-                    inst["parameters"][key] = _blob(p, blobs)
+                    inst["parameters"][key] = blob_ref(p, blobs)
                     refs.append(inst["parameters"][key])
     return {"index": index, "scenario": data, "refs": refs}
 
 
-def _blob(path: Path, blobs: dict) -> str:
+def blob_ref(path: Path, blobs: dict) -> str:
     """'@<digest>/<name>' of a file, its bytes put into ``blobs``; a file read before (the same
     path, size and modification time) whose bytes are there is not read and hashed again, as
     every case of a study names the same FMUs."""
@@ -70,7 +72,7 @@ def _blob(path: Path, blobs: dict) -> str:
     return f"@{d}/{path.name}"
 
 
-#: the digest of each file :func:`_blob` has read, by (path, size, modification time)
+#: the digest of each file :func:`blob_ref` has read, by (path, size, modification time)
 _DIGESTS: dict = {}
 
 

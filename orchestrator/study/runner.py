@@ -28,7 +28,7 @@ from pcosim_base import InputError
 from ..build import resolve_fmus, source_digest
 from ..cache import offer_fit_store
 from ..output import OutputFolder
-from .execute import Executor, digest, make_executor, make_task
+from .execute import Executor, blob_ref, digest, make_executor, make_task
 from .spec import Study, StudyError, load_study
 
 __all__ = ["run_study", "StudyResult", "STATISTICS"]
@@ -81,38 +81,16 @@ def _shape(sc) -> tuple:
 
 
 def _run(st: Study, out: Path, executor: Executor, force: bool, progress, build_dir, case_columns) -> StudyResult:
-    cases = st.cases()
+    show = sys.stderr.isatty() if progress is None else progress
     paths = resolve_fmus(st.base, Path(build_dir) if build_dir else None)  # built once, for every case
-    checked = set()
-    for c in cases:  # every case checked against the FMUs before any runs
-        shape = _shape(c.scenario)
-        if shape in checked:  # what the check reads is that of a case checked already
-            continue
-        try:
-            c.scenario.validate(paths)
-        except InputError as exc:
-            raise StudyError(f"case {c.index} ({_values_text(c.values)}): {exc}") from None
-        checked.add(shape)
     blobs: dict = {}
-    tasks, keys = [], []
-    # an FMU of this build is known by the digest of its sources (a rebuild of the same sources
-    # keeps the cases done), any other by the digest of its bytes
-    base_refs = make_task(0, st.base, paths, {})["scenario"]["instances"]
-    known_as = {i["fmu"]: source_digest(paths[i["name"]]) or i["fmu"] for i in base_refs}
-    for c in cases:
-        t = make_task(c.index, c.scenario, paths, blobs)
-        tasks.append(t)
-        ident = json.loads(json.dumps(t["scenario"], default=str))
-        for i in ident["instances"]:
-            i["fmu"] = known_as.get(i["fmu"], i["fmu"])
-        keys.append(digest(json.dumps(ident, sort_keys=True).encode())[:16])
+    cases, tasks, keys = _prepare(st, paths, blobs, show)
     with OutputFolder(out) as folder:
         done = {} if force else {k: s for k in set(keys) if (s := _finished(out / "cases" / k)) is not None}
         todo = [t for t, k in zip(tasks, keys) if k not in done]
         outcomes: dict[int, dict] = {}
         interrupted = False
         t0 = time.perf_counter()
-        show = sys.stderr.isatty() if progress is None else progress
         bar = _bar(len(todo), show)
         try:
             for o in executor.map_unordered(todo, blobs):
@@ -152,6 +130,39 @@ def _run(st: Study, out: Path, executor: Executor, force: bool, progress, build_
             folder.add(name, fig)
         folder.commit()
     return StudyResult(st, rows, failures, interrupted, out, executor.name, executor.workers, wall, len(outcomes))
+
+
+#: Studies of at least this many cases show the progress of their preparation.
+PREPARATION_BAR = 2000
+
+
+def _prepare(st: Study, paths: dict, blobs: dict, show: bool) -> tuple[list, list, list]:
+    """Every case, its task and its key, each case checked against the FMUs before any runs."""
+    checked = set()
+    cases, tasks, keys = [], [], []
+    # an FMU of this build is known by the digest of its sources (a rebuild of the same sources
+    # keeps the cases done), any other by the digest of its bytes
+    refs = {name: blob_ref(Path(p), blobs) for name, p in paths.items()}
+    known_as = {refs[name]: source_digest(p) or refs[name] for name, p in paths.items()}
+    bar = _bar(len(st), show and len(st) >= PREPARATION_BAR, "preparing")
+    for c in st.iter_cases():
+        shape = _shape(c.scenario)
+        if shape not in checked:  # what the check reads is that of a case checked already
+            try:
+                c.scenario.validate(paths)
+            except InputError as exc:
+                bar.close()
+                raise StudyError(f"case {c.index} ({_values_text(c.values)}): {exc}") from None
+            checked.add(shape)
+        t = make_task(c.index, c.scenario, refs, blobs)
+        ident = dict(t["scenario"], instances=[dict(i, fmu=known_as.get(i["fmu"], i["fmu"]))
+                                               for i in t["scenario"]["instances"]])
+        cases.append(c)
+        tasks.append(t)
+        keys.append(digest(json.dumps(ident, sort_keys=True, default=str).encode())[:16])
+        bar.update(1)
+    bar.close()
+    return cases, tasks, keys
 
 
 def _values_text(values: dict) -> str:
@@ -210,8 +221,8 @@ class _NoBar:
         pass
 
 
-def _bar(total: int, show: bool):
+def _bar(total: int, show: bool, what: str | None = None):
     if not show or total == 0:
         return _NoBar()
     from tqdm import tqdm
-    return tqdm(total=total, unit="case", file=sys.stderr, mininterval=0.5)
+    return tqdm(total=total, unit="case", file=sys.stderr, mininterval=0.5, desc=what)

@@ -147,12 +147,18 @@ class Study:
             out = [{**p, v.name: x} for p in out for x in v.values]
         return out
 
-    def cases(self) -> list[StudyCase]:
-        """Every case, numbered from 0, with its resolved scenario."""
-        out = []
+    def __len__(self) -> int:
+        """The number of cases."""
+        v = self.varied
+        points = (len(v[0].values) if self.combine == "zip" else math.prod(len(x.values) for x in v)) if v else 1
+        return points * max(1, self.n_random)
+
+    def iter_cases(self):
+        """Every case in turn, numbered from 0, with its resolved scenario (case k's random
+        draws come from the generator seeded with (seed, k), whatever the number of cases)."""
+        k = 0
         for p in self.points():
             for _ in range(max(1, self.n_random)):
-                k = len(out)
                 values = dict(p)
                 if self.n_random:
                     rng = np.random.default_rng([self.seed, k])
@@ -160,8 +166,12 @@ class Study:
                         values[r.name] = r.draw(rng)
                 for name, expr in self.derived.items():
                     values[name] = _evaluate(expr, values, f"[derived] {name!r}")
-                out.append(StudyCase(k, values, apply(self.base, values)))
-        return out
+                yield StudyCase(k, values, apply(self.base, values))
+                k += 1
+
+    def cases(self) -> list[StudyCase]:
+        """Every case, numbered from 0, with its resolved scenario."""
+        return list(self.iter_cases())
 
 
 def apply(base: Scenario, values: dict) -> Scenario:

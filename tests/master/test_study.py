@@ -371,3 +371,18 @@ def test_a_parameter_in_a_unit_the_converter_does_not_know_is_varied_in_its_own_
     """catenary.k is in N/m2: values without a unit are in it, as the FMU takes them."""
     st = load_study(_study(tmp_path, 'base = "base.toml"\n[[vary]]\nname = "catenary.k"\nvalues = [30000.0, 40000.0]\n'))
     assert [c.values["catenary.k"] for c in st.cases()] == [30000.0, 40000.0]
+
+
+def test_a_large_study_shows_its_preparation(tmp_path, fmu_dir, monkeypatch, capsys):
+    """The cases are counted without being made, and their preparation (the check against the
+    FMUs, the tasks and the keys) shows its progress; every case gets its own key."""
+    from orchestrator.build import resolve_fmus
+    from orchestrator.study import runner
+    st = load_study(_study(tmp_path, RANDOM.replace("n = 5", "n = 7")))
+    grid = load_study(_study(tmp_path, SWEEP))
+    assert len(st) == len(st.cases()) == 7 and len(grid) == len(grid.cases()) == 3
+    monkeypatch.setattr(runner, "PREPARATION_BAR", 5)
+    cases, tasks, keys = runner._prepare(st, resolve_fmus(st.base, fmu_dir), {}, True)
+    assert "preparing" in capsys.readouterr().err and len(set(keys)) == len(tasks) == len(cases) == 7
+    runner._prepare(grid, resolve_fmus(grid.base, fmu_dir), {}, True)
+    assert "preparing" not in capsys.readouterr().err  # fewer cases than PREPARATION_BAR
