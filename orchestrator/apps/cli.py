@@ -260,6 +260,15 @@ def _worker_options(p, default_jobs: int, what: str = "") -> None:
                    help=f"{what}on a Dask LocalCluster of N worker processes started for them")
 
 
+def _stdout_open() -> bool:
+    """Whether standard output can still be written (its reader has not gone)."""
+    try:
+        sys.stdout.flush()
+        return True
+    except (BrokenPipeError, ValueError):
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 done, 1 a failed run or a bug, 2 bad
     input, 130 interrupted)."""
@@ -272,7 +281,12 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"pcosim: error: {exc}".splitlines()[0], file=sys.stderr)
         return 2
-    except BrokenPipeError:  # e.g. `pcosim ... | head`
+    except BrokenPipeError:  # e.g. `pcosim ... | head`; any other pipe's is a bug
+        if _stdout_open():
+            traceback.print_exc()
+            print("pcosim: internal error (the traceback above is a bug in pcosim; please report it)",
+                  file=sys.stderr)
+            return 1
         sys.stderr.close()
         return 0
     except KeyboardInterrupt as exc:

@@ -22,7 +22,8 @@ def check_workers(a) -> None:
 
 def cmd_study(a) -> int:
     """Run the study (ASM2 cases with the closed form's sigma beside); exit 0 when every case
-    completed, 1 with the list of the failed ones, 130 after Ctrl-C (the finished cases kept)."""
+    completed, 1 with the list of the failed ones, 128 + the signal when interrupted (130 for Ctrl-C, 143 for
+    SIGTERM; the finished cases kept)."""
     check_workers(a)
     res = run_study(a.study, a.out, jobs=a.jobs, scheduler=a.scheduler, dask_local=a.dask_local, force=a.force,
                     progress=False if a.no_progress else None, build_dir=a.build_dir,
@@ -35,5 +36,5 @@ def cmd_study(a) -> int:
         print(f"pcosim: failed: {msg}", file=sys.stderr)
     if res.interrupted:
         print("pcosim: interrupted: the cases not started were cancelled, the finished ones kept", file=sys.stderr)
-        return 130
+        return 128 + int(res.signal or 2)
     return 1 if res.failures else 0

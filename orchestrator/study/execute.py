@@ -25,6 +25,8 @@ import threading
 import time
 from pathlib import Path
 
+from .workers import RUNS_PER_CASE, LocalWorkers
+
 __all__ = ["digest", "make_task", "blob_ref", "run_task", "make_executor", "start_method", "Executor", "SerialExecutor",
            "ProcessExecutor",
            "DaskExecutor", "WARM_MODULES", "LOCAL_WORKER_ENVIRON"]
@@ -197,16 +199,9 @@ def start_method() -> str:
     return "spawn"
 
 
-def _started() -> int:
-    return os.getpid()
-
-
-def _call(fn, task):
-    return fn(task, {})  # the task's files are in the executor's folder already
-
-
 class ProcessExecutor(Executor):
-    """``jobs`` local worker processes (started as :func:`start_method` says), started now.
+    """``jobs`` local worker processes (started as :func:`start_method` says), started now
+    (:class:`~.workers.LocalWorkers`: a worker's death costs only its case, run once more).
     The FMUs and files are written once to a folder of the executor's, which the workers read.
     After :meth:`cancel`, closing ends the workers (SIGTERM: a running case ends between FMU
     calls) instead of waiting for the tasks they hold."""
@@ -217,49 +212,35 @@ class ProcessExecutor(Executor):
 
     def __init__(self, jobs: int):
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
         self.workers = jobs
         self.start_method = start_method()
         self._root = Path(tempfile.mkdtemp(prefix="pcosim-blobs-"))
-        self._pool = ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context(self.start_method),
-                                         initializer=_init_worker, initargs=(str(self._root),))
-        self._starts = [self._pool.submit(_started) for _ in range(jobs)]  # every worker starts now
-        self._futures = []
+        self._pool = LocalWorkers(jobs, multiprocessing.get_context(self.start_method), _init_worker,
+                                  (str(self._root),))
 
     def wait_until_started(self) -> list[int]:
         """Wait until every worker has started (its modules imported); their process ids."""
-        return [f.result() for f in self._starts]
+        return self._pool.pids()
 
     def map_unordered(self, tasks, blobs, fn=run_task):
-        from concurrent.futures import as_completed
         for t in tasks:
             for ref in t.get("refs", ()):
                 _materialise(ref, blobs, self._root)
-        self._futures = [self._pool.submit(_call, fn, t) for t in tasks]
-        for f in as_completed(self._futures):
-            if not f.cancelled():
-                yield f.result()
+        yield from self._pool.map_unordered(fn, tasks, _died)
 
     def cancel(self) -> None:
         self._cancelled = True
-        for f in self._futures:
-            f.cancel()
+        self._pool.cancel()
 
     def close(self) -> None:
-        if self._cancelled:
-            procs = list(getattr(self._pool, "_processes", {}).values())
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            for pr in procs:
-                if pr.is_alive():
-                    pr.terminate()
-            for pr in procs:
-                pr.join(self.STOP_TIMEOUT_S)
-                if pr.is_alive():
-                    pr.kill()
-                    pr.join()
-        else:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool.close(self.STOP_TIMEOUT_S, now=self._cancelled)
         shutil.rmtree(self._root, ignore_errors=True)
+
+
+def _died(task: dict, reason: str) -> dict:
+    """The outcome of a case whose worker died."""
+    return {"index": task["index"], "status": "failed", "message": reason, "summary": None, "npz": None,
+            "worker": None, "wall_time_s": None}
 
 
 #: The environment of the workers of a LocalCluster started here: one BLAS thread each, and
@@ -292,7 +273,12 @@ class DaskExecutor(Executor):
                 raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answers there ({exc})") from None
         else:
             import dask
-            with dask.config.set({"distributed.nanny.pre-spawn-environ": dict(LOCAL_WORKER_ENVIRON)}):
+
+            from .dask_worker import quiet
+            quiet()  # the nanny's warnings (a worker killed when it does not stop in time) too
+            with dask.config.set({"distributed.nanny.pre-spawn-environ": dict(LOCAL_WORKER_ENVIRON),
+                                  "distributed.worker.preload": ["orchestrator.study.dask_worker"],
+                                  "distributed.scheduler.allowed-failures": RUNS_PER_CASE - 1}):
                 self._cluster = LocalCluster(n_workers=local, threads_per_worker=1, processes=True,
                                              dashboard_address=None)
             self.client = Client(self._cluster)
@@ -300,15 +286,20 @@ class DaskExecutor(Executor):
         self._futures = []
 
     def map_unordered(self, tasks, blobs, fn=run_task):
-        from distributed import as_completed
+        from distributed import KilledWorker, as_completed
         shared = self.client.scatter(blobs, broadcast=True) if blobs else {}
         self._maps += 1
         self._futures = [self.client.submit(fn, t, {d: shared[d] for d in map(_digest_of, t.get("refs", ()))},
                                             pure=False, key=f"pcosim-{fn.__name__}-{self._maps}-{t['index']}-"
                                             f"{digest(repr(t).encode())[:12]}") for t in tasks]
+        task_of = {f.key: t for f, t in zip(self._futures, tasks)}
         for f in as_completed(self._futures):
-            if not f.cancelled():
+            if f.cancelled():
+                continue
+            try:
                 yield f.result()
+            except KilledWorker as exc:  # the workers running it died: the others go on
+                yield _died(task_of[f.key], f"the Dask workers running it died ({exc})".splitlines()[0])
 
     def cancel(self) -> None:
         self.client.cancel(self._futures)

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import csv
 import json
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,6 +51,7 @@ class StudyResult:
     workers: int
     wall_time_s: float
     ran: int  # cases run now (the rest were done already)
+    signal: int | None = None  # the signal that interrupted the study
 
 
 def run_study(study: Study | str | Path, out_dir: str | Path, jobs: int = 1, scheduler: str | None = None,
@@ -92,14 +95,16 @@ def _run(st: Study, out: Path, executor: Executor, force: bool, progress, build_
         interrupted = False
         t0 = time.perf_counter()
         bar = _bar(len(todo), show)
+        stop = _Stop()
         try:
-            for o in executor.map_unordered(todo, blobs):
-                i = o["index"]
-                outcomes[i] = o
-                _write_case(out / "cases" / keys[i], cases[i], tasks[i], o)
-                bar.update(1)
-                if o["status"] == "interrupted":
-                    raise KeyboardInterrupt
+            with stop:
+                for o in executor.map_unordered(todo, blobs):
+                    i = o["index"]
+                    outcomes[i] = o
+                    _write_case(out / "cases" / keys[i], cases[i], tasks[i], o)
+                    bar.update(1)
+                    if o["status"] == "interrupted":
+                        raise KeyboardInterrupt
         except KeyboardInterrupt:
             interrupted = True
             executor.cancel()
@@ -129,7 +134,8 @@ def _run(st: Study, out: Path, executor: Executor, force: bool, progress, build_
         for name, fig in study_figures(st, rows):
             folder.add(name, fig)
         folder.commit()
-    return StudyResult(st, rows, failures, interrupted, out, executor.name, executor.workers, wall, len(outcomes))
+    return StudyResult(st, rows, failures, interrupted, out, executor.name, executor.workers, wall, len(outcomes),
+                       stop.signal or (signal.SIGINT if interrupted else None))
 
 
 #: Studies of at least this many cases show the progress of their preparation.
@@ -163,6 +169,31 @@ def _prepare(st: Study, paths: dict, blobs: dict, show: bool) -> tuple[list, lis
         bar.update(1)
     bar.close()
     return cases, tasks, keys
+
+
+class _Stop:
+    """SIGTERM and SIGHUP end a study as Ctrl-C does (the cases not started cancelled, the
+    workers ended, the finished cases written): a KeyboardInterrupt where the client waits,
+    with the signal kept. A case running in this process handles them itself."""
+
+    SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n))
+
+    def __init__(self):
+        self.signal = None
+        self._previous = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {s: signal.signal(s, self._handle) for s in self.SIGNALS}
+        return self
+
+    def _handle(self, signum, frame):
+        self.signal = self.signal or signum
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        for s, previous in self._previous.items():
+            signal.signal(s, previous)
 
 
 def _values_text(values: dict) -> str:
