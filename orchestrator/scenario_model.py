@@ -29,6 +29,7 @@ class Scenario:
     pantographs: tuple[PantographRole, ...]
     base_dir: Path = Path(".")
     record: tuple[str, ...] = ()  # further outputs to record ('instance.variable')
+    notes: tuple[str, ...] = ()  # what the scenario's reader says of it (shown with the warnings)
 
     def instance(self, name: str) -> Instance:
         for inst in self.instances:
@@ -134,8 +135,9 @@ class Scenario:
     def warnings(self, paths: dict[str, Path]) -> list[str]:
         """What is legal but probably not meant, for a validated scenario: an output fed back
         to an input of its own instance, an instance none of whose inputs is connected. (The
-        FMUs' own warnings, logged while they are set up, are added by the run.)"""
-        out = []
+        FMUs' own warnings, logged while they are set up, are added by the run.) The reader's
+        notes come first."""
+        out = list(self.notes)
         for c in self.connections:
             (si, sv), (ti, tv) = c.split()
             if si == ti:

@@ -18,16 +18,18 @@ import os
 import shutil
 import tempfile
 import zipfile
-from dataclasses import asdict
+import zlib
+from dataclasses import asdict, replace
 from pathlib import Path
 from xml.dom.minidom import parseString
 from xml.etree import ElementTree as ET
 
 from pcosim_base import InputError
 
-from .fmi import model_info, unit_definitions
+from .fmi import UnitDefinition, model_info, unit_definitions
 from .output import make_folder
 from .scenario import Scenario, ScenarioError, load_scenario, parse_scenario
+from .units import unit_conversion, value_factor
 
 __all__ = ["export_ssp", "load_ssp", "load_system", "ANNOTATION", "PCOSIM_NS", "SSD_NS", "SSC_NS", "SSV_NS"]
 
@@ -179,6 +181,77 @@ def _annotation(sc: Scenario) -> dict:
 
 # --- reading -----------------------------------------------------------------------------------
 
+#: The largest XML member read (a system description or a parameter set, not data).
+MAX_XML_BYTES = 64 * 2 ** 20
+#: The compression methods a member may use (zipfile's: stored, deflate, bzip2, LZMA).
+_METHODS = {zipfile.ZIP_STORED: "stored", zipfile.ZIP_DEFLATED: "deflate", zipfile.ZIP_BZIP2: "bzip2",
+            zipfile.ZIP_LZMA: "LZMA"}
+_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def _info(z: zipfile.ZipFile, name: str, where: str) -> zipfile.ZipInfo:
+    """The member ``name``, checked readable (KeyError when absent)."""
+    info = z.getinfo(name)
+    if info.flag_bits & 0x1:
+        raise ScenarioError(f"{where}: member '{name}' is encrypted; pcosim reads unencrypted archives only")
+    if info.compress_type not in _METHODS:
+        raise ScenarioError(f"{where}: member '{name}' is compressed by method {info.compress_type} (e.g. 9 is "
+                            f"deflate64), which pcosim cannot read; it reads {', '.join(_METHODS.values())}")
+    return info
+
+
+def _damaged(where: str, name: str, exc: Exception) -> ScenarioError:
+    return ScenarioError(f"{where}: member '{name}' is damaged ({type(exc).__name__}: {exc})".splitlines()[0])
+
+
+def _xml(z: zipfile.ZipFile, name: str, where: str) -> ET.Element:
+    """The root element of the XML member ``name`` (KeyError when absent)."""
+    info = _info(z, name, where)
+    if info.file_size > MAX_XML_BYTES:
+        raise ScenarioError(f"{where}: member '{name}' is {info.file_size} bytes; an XML description is at most "
+                            f"{MAX_XML_BYTES} bytes here")
+    try:
+        data = z.read(name)
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+        raise _damaged(where, name, exc) from None
+    try:
+        return ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{where}: member '{name}' is not valid XML: {exc}") from None
+
+
+def _extract(z: zipfile.ZipFile, source: str, target: Path, where: str, component: str) -> Path:
+    """The FMU ``source`` unpacked into ``target``, when there is room for it."""
+    try:
+        info = _info(z, source, where)
+    except KeyError:
+        raise ScenarioError(f"{where}: component '{component}' names the FMU '{source}', which the archive "
+                            "does not contain") from None
+    target.mkdir(parents=True, exist_ok=True)
+    free = shutil.disk_usage(target).free
+    if info.file_size > free:
+        raise ScenarioError(f"{where}: the FMU '{source}' of component '{component}' is {info.file_size / 2**20:.1f} "
+                            f"MiB unpacked, more than the {free / 2**20:.1f} MiB free in {target}; give a folder "
+                            "with room (TMPDIR)")
+    try:
+        return Path(z.extract(info, target))
+    except (zipfile.BadZipFile, zlib.error, EOFError) as exc:
+        raise _damaged(where, source, exc) from None
+    except OSError as exc:
+        raise ScenarioError(f"{where}: the FMU '{source}' of component '{component}' cannot be unpacked into "
+                            f"{target}: {exc.strerror or exc}") from None
+
+
+def _number(el: ET.Element, attr: str, default, where: str, what: str) -> float:
+    text = el.get(attr)
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise ScenarioError(f"{where}: {what} has {attr}={text!r}, which is not a number") from None
+
+
 def _value(el: ET.Element):
     tag = el.tag.split("}")[-1]
     text = el.get("value")
@@ -193,15 +266,30 @@ def _value(el: ET.Element):
     return text
 
 
+def _unit_definitions(doc: ET.Element) -> dict[str, UnitDefinition]:
+    """The units a parameter set defines (ssc:Unit with its ssc:BaseUnit)."""
+    out = {}
+    for u in doc.iter(_q(SSC_NS, "Unit")):
+        b = u.find(_q(SSC_NS, "BaseUnit"))
+        if u.get("name") and b is not None:
+            try:
+                out[u.get("name")] = UnitDefinition(u.get("name"), tuple(int(b.get(k, 0)) for k in _BASE),
+                                                    float(b.get("factor", 1.0)), float(b.get("offset", 0.0)))
+            except ValueError:
+                continue  # a definition that is not one: the unit is then known by its name only
+    return out
+
+
 def _parameters(el: ET.Element, z: zipfile.ZipFile, where: str, component: str) -> dict:
-    """The parameter values bound to a component: inline ParameterValues or .ssv files."""
+    """The parameter values bound to a component, inline ParameterValues or .ssv files:
+    name -> (value, unit or '', the units the set defines, where it was read)."""
     out = {}
     for pb in el.findall(f"{_q(SSD_NS, 'ParameterBindings')}/{_q(SSD_NS, 'ParameterBinding')}"):
         source = pb.get("source")
         prefix = pb.get("prefix", "")
         if source:
             try:
-                doc = ET.fromstring(z.read(source))
+                doc = _xml(z, source, where)
             except KeyError:
                 raise ScenarioError(f"{where}: component '{component}' binds parameters from '{source}', which "
                                     "the archive does not contain") from None
@@ -210,6 +298,7 @@ def _parameters(el: ET.Element, z: zipfile.ZipFile, where: str, component: str) 
             doc = inline.find(_q(SSV_NS, "ParameterSet")) if inline is not None else None
             if doc is None:
                 continue
+        defined = _unit_definitions(doc)
         for p in doc.iter(_q(SSV_NS, "Parameter")):
             name = p.get("name", "")
             for pre in (prefix, f"{component}."):
@@ -218,9 +307,29 @@ def _parameters(el: ET.Element, z: zipfile.ZipFile, where: str, component: str) 
             typed = [c for c in p if c.tag.startswith("{" + SSV_NS)]
             if typed:
                 try:
-                    out[name] = _value(typed[0])
+                    out[name] = (_value(typed[0]), typed[0].get("unit", ""), defined, source or "the inline set")
                 except ValueError as exc:
                     raise ScenarioError(f"{where}: component '{component}', parameter '{name}': {exc}") from None
+    return out
+
+
+def _in_own_units(params: dict, fmu: Path, where: str, component: str) -> dict:
+    """The parameter values in the units of the FMU's variables: a value given in another
+    unit is converted (by the units its set defines and the FMU's, else by the unit's name),
+    or refused when it does not convert."""
+    variables = model_info(fmu)[2]
+    out = {}
+    for name, (value, unit, defined, source) in params.items():
+        v = variables.get(name)
+        if unit and v is not None and isinstance(value, float) and unit != v.unit:
+            w = f"{where}: component '{component}', parameter '{name}' (in {source})"
+            fmu_units = unit_definitions(fmu)
+            if unit in defined and v.unit in fmu_units:
+                factor, offset, _ = unit_conversion(unit, v.unit, defined, fmu_units, w)
+            else:
+                factor, offset = value_factor(unit, v.unit, w), 0.0
+            value = factor * value + offset
+        out[name] = value
     return out
 
 
@@ -233,15 +342,13 @@ def load_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> Scenario
         raise ScenarioError(f"SSP archive '{p}' does not exist")
     try:
         z = zipfile.ZipFile(p)
-    except zipfile.BadZipFile:
-        raise ScenarioError(f"{where} is not a zip archive") from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as exc:
+        raise ScenarioError(f"{where} is not a zip archive that can be read ({exc})".splitlines()[0]) from None
     with z:
         try:
-            root = ET.fromstring(z.read("SystemStructure.ssd"))
+            root = _xml(z, "SystemStructure.ssd", where)
         except KeyError:
             raise ScenarioError(f"{where} has no SystemStructure.ssd") from None
-        except ET.ParseError as exc:
-            raise ScenarioError(f"{where}: SystemStructure.ssd is not valid XML: {exc}") from None
         system = root.find(_q(SSD_NS, "System"))
         if system is None:
             raise ScenarioError(f"{where}: SystemStructure.ssd has no System")
@@ -251,18 +358,18 @@ def load_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> Scenario
         else:
             target = Path(unpack_dir)
         instances, connectors = [], {}
-        for comp in system.iter(_q(SSD_NS, "Component")):
+        for k, comp in enumerate(system.iter(_q(SSD_NS, "Component")), 1):
             name, source = comp.get("name"), comp.get("source", "")
+            if not name:
+                raise ScenarioError(f"{where}: component {k} (source '{source}') has no name")
+            if name in connectors:
+                raise ScenarioError(f"{where}: two components are named '{name}'; each needs a name of its own")
             if comp.get("type", _FMU_TYPE) != _FMU_TYPE:
                 raise ScenarioError(f"{where}: component '{name}' is of type '{comp.get('type')}', not an FMU")
-            try:
-                fmu = Path(z.extract(source, target))
-            except KeyError:
-                raise ScenarioError(f"{where}: component '{name}' names the FMU '{source}', which the archive "
-                                    "does not contain") from None
+            params = _parameters(comp, z, where, name)
+            fmu = _extract(z, source, target, where, name)
             connectors[name] = {c.get("name") for c in comp.iter(_q(SSD_NS, "Connector"))}
-            instances.append({"name": name, "fmu": str(fmu),
-                              "parameters": _parameters(comp, z, where, name)})
+            instances.append({"name": name, "fmu": str(fmu), "parameters": _in_own_units(params, fmu, where, name)})
     conns = []
     for c in system.iter(_q(SSD_NS, "Connection")):
         ends = [(c.get("startElement"), c.get("startConnector")), (c.get("endElement"), c.get("endConnector"))]
@@ -276,8 +383,9 @@ def load_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> Scenario
         entry = {"source": f"{ends[0][0]}.{ends[0][1]}", "target": f"{ends[1][0]}.{ends[1][1]}"}
         lt = c.find(_q(SSC_NS, "LinearTransformation"))
         if lt is not None:
-            entry["factor"] = float(lt.get("factor", 1.0))
-            entry["offset"] = float(lt.get("offset", 0.0))
+            what = f"the linear transformation of the connection {entry['source']} -> {entry['target']}"
+            entry["factor"] = _number(lt, "factor", 1.0, where, what)
+            entry["offset"] = _number(lt, "offset", 0.0, where, what)
         conns.append(entry)
     data: dict = {"instances": instances, "connections": conns}
     extra = None
@@ -288,14 +396,20 @@ def load_ssp(path: str | Path, unpack_dir: str | Path | None = None) -> Scenario
                 extra = json.loads(body.text or "")
             except ValueError:
                 raise ScenarioError(f"{where}: its {ANNOTATION} annotation is not JSON") from None
+            if not isinstance(extra, dict):
+                raise ScenarioError(f"{where}: its {ANNOTATION} annotation is not a JSON object")
     if extra:
         data.update({k: extra[k] for k in ("title", "run", "evaluation", "pantographs", "record") if k in extra})
     else:
         data["title"] = root.get("name", p.stem)
         de = root.find(_q(SSD_NS, "DefaultExperiment"))
         if de is not None and de.get("stopTime"):
-            data["run"] = {"stop_time": float(de.get("stopTime"))}
-    return parse_scenario(data, base_dir=target, where=where)
+            data["run"] = {"stop_time": _number(de, "stopTime", None, where, "its DefaultExperiment")}
+    sc = parse_scenario(data, base_dir=target, where=where)
+    if not extra:  # what the run's summary and console say of it
+        sc = replace(sc, notes=sc.notes + (f"{where} has no {ANNOTATION} annotation: run and evaluation settings "
+                                           "are pcosim's defaults (the evaluation window included)",))
+    return sc
 
 
 def load_system(path: str | Path) -> Scenario:

@@ -48,6 +48,7 @@ from ..shipped import resolve
 
 from ..scenario import Scenario
 from ..ssp import load_system
+from ..units import UNITS, value_factor
 
 __all__ = ["StudyError", "Varied", "RandomParameter", "Study", "StudyCase", "load_study", "parse_study",
            "UNITS", "RUN_SETTINGS", "EVALUATION_SETTINGS"]
@@ -56,16 +57,6 @@ __all__ = ["StudyError", "Varied", "RandomParameter", "Study", "StudyCase", "loa
 class StudyError(InputError):
     """The study file cannot be run as written (the message says where and what is valid)."""
 
-
-#: Units a study may give values in: (factor to SI, dimension).
-UNITS = {
-    "m": (1.0, "length"), "mm": (1e-3, "length"), "km": (1e3, "length"),
-    "m/s": (1.0, "speed"), "km/h": (1 / 3.6, "speed"),
-    "N": (1.0, "force"), "kN": (1e3, "force"),
-    "s": (1.0, "time"), "ms": (1e-3, "time"),
-    "kg": (1.0, "mass"), "N/m": (1.0, "stiffness"), "kN/m": (1e3, "stiffness"),
-    "N.s/m": (1.0, "damping"), "Hz": (1.0, "frequency"), "": (1.0, "number"),
-}
 
 #: The run settings a study may vary (as ``run.<name>``) with their units.
 RUN_SETTINGS = {"stop_time": "s", "step": "s", "tolerance": "", "max_iterations": "", "relaxation": "",
@@ -317,18 +308,7 @@ def _number(where: str, key: str, x) -> float:
 
 def _to(unit: str, target_unit: str, where: str) -> float:
     """The factor taking a value in ``unit`` to ``target_unit``."""
-    if unit == target_unit:  # in the quantity's own unit, whichever it is
-        return 1.0
-    if unit not in UNITS:
-        raise StudyError(f"{where}: unit {unit!r} is not one of {sorted(u for u in UNITS if u)}")
-    if target_unit not in UNITS:
-        if unit in ("", target_unit):
-            return 1.0
-        raise StudyError(f"{where}: the quantity is in {target_unit!r}, which {unit!r} does not convert to")
-    (fa, da), (fb, db) = UNITS[unit], UNITS[target_unit]
-    if da != db:
-        raise StudyError(f"{where}: unit {unit!r} ({da}) does not convert to {target_unit!r} ({db})")
-    return fa / fb
+    return value_factor(unit, target_unit, where, StudyError)
 
 
 def _varied(t: dict, i: int, where: str, base: Scenario, variables: dict) -> Varied:
