@@ -206,6 +206,26 @@ static void free_step(PcModel *m) {
     m->E = m->G = NULL;
 }
 
+/* Mode k's delay in whole steps of h, and the fraction of a step beyond (theta). */
+static int mode_lag(int k, double h, double *theta) {
+    double steps = pc_mode_tau[k] / h, mk = floor(steps + 1e-12), th = steps - mk;
+    if (mk > (double)MAX_HISTORY) mk = (double)MAX_HISTORY;
+    th = th < 0.0 ? 0.0 : (th > 1.0 ? 1.0 : th);
+    *theta = th < 1e-12 ? 0.0 : th;
+    return (int)mk;
+}
+
+/* The samples of each delay line for steps of h: the longest delay in whole steps and 5. */
+static size_t delay_length(double h) {
+    int k, mmax = 0;
+    double theta;
+    for (k = 0; k < PC_N_MODES; ++k) {
+        int lag = mode_lag(k, h, &theta);
+        if (lag > mmax) mmax = lag;
+    }
+    return (size_t)mmax + 5;
+}
+
 /* Discretise for steps of h: delays, weights and a history of nbuf samples per channel. */
 static int set_step(PcModel *m, double h, char *msg) {
     int k, mmax = 0;
@@ -220,18 +240,15 @@ static int set_step(PcModel *m, double h, char *msg) {
         return PC_FAILED;
     }
     for (k = 0; k < PC_N_MODES; ++k) {
-        double steps = pc_mode_tau[k] / h, mk = floor(steps + 1e-12), theta = steps - mk;
+        double theta;
         cplx a = mode_a(k);
-        if (mk > (double)MAX_HISTORY) mk = (double)MAX_HISTORY;
-        theta = theta < 0.0 ? 0.0 : (theta > 1.0 ? 1.0 : theta);
-        if (theta < 1e-12) theta = 0.0;
-        m->lag[k] = (int)mk;
+        m->lag[k] = mode_lag(k, h, &theta);
         m->und[k] = m->lag[k] == 0 && theta == 0.0;
         if (m->lag[k] > mmax) mmax = m->lag[k];
         m->E[k] = cexp_(cscale(a, h));
         input_weights(a, h, theta, m->hold, m->G + 4 * k);
     }
-    nbuf = (size_t)mmax + 5;
+    nbuf = delay_length(h);
     if (nbuf * (size_t)m->n > MAX_HISTORY) {
         snprintf(msg, PC_MSG_LEN,
                  "a step of %g s is too small for the delay lines (%lu samples of up to %g s delay)", h,
@@ -447,6 +464,27 @@ void pc_model_save(const PcModel *m, unsigned char *out) {
     memcpy(out, m->D, sizeof m->D);
 }
 
+/* Whether a state's header and its values (n bytes after it) are what this model saves: the
+ * delay lines as long as their step makes them, the ring position within them, every
+ * number finite. Checked before a state changes anything. */
+static int state_sound(const Header *hd, const unsigned char *values, size_t n, size_t n_points) {
+    size_t i;
+    if (!(hd->h0 == 0.0 || (isfinite(hd->h0) && hd->h0 > 0.0))) return 0;
+    if (hd->h0 == 0.0 ? hd->nbuf != 0 : (hd->nbuf != delay_length(hd->h0) ||
+                                          (size_t)hd->nbuf * n_points > MAX_HISTORY))
+        return 0;
+    if (hd->nbuf && hd->pos >= hd->nbuf) return 0;
+    if (!(isfinite(hd->h) && hd->h >= 0.0 && isfinite(hd->t) && isfinite(hd->last_step) && hd->last_step >= 0.0 &&
+          isfinite(hd->last_ratio)))
+        return 0;
+    for (i = 0; i + sizeof(double) <= n; i += sizeof(double)) {
+        double x;
+        memcpy(&x, values + i, sizeof x);
+        if (!isfinite(x)) return 0;
+    }
+    return 1;
+}
+
 int pc_model_load(PcModel *m, const unsigned char *in, size_t size, char *msg) {
     Header hd;
     size_t nb;
@@ -460,6 +498,10 @@ int pc_model_load(PcModel *m, const unsigned char *in, size_t size, char *msg) {
         size != sizeof hd + PC_N_MODES * sizeof(cplx) + nb + sizeof m->D) {
         snprintf(msg, PC_MSG_LEN, "the state is not one of this ASM2 catenary (%u modes, %u points)", hd.n_modes,
                  hd.n_points);
+        return PC_REFUSED;
+    }
+    if (!state_sound(&hd, in + sizeof hd, nb + PC_N_MODES * sizeof(cplx) + sizeof m->D, (size_t)m->n)) {
+        snprintf(msg, PC_MSG_LEN, "the state is damaged: it cannot be one this ASM2 catenary saved");
         return PC_REFUSED;
     }
     if (hd.h0 != m->hd.h0 || hd.nbuf != m->hd.nbuf) { /* discretised for another step: set up again */

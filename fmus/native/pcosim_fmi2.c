@@ -17,6 +17,7 @@
  */
 #include <math.h>
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -46,11 +47,18 @@ typedef struct {
     char failure[PC_MSG_LEN + 64];
 } Instance;
 
-/* An FMU state: a header and the byte image of the instance's changing values. */
-#define STATE_MAGIC 0x70637331u /* "pcs1" */
+/* An FMU state: a header and the byte image of the instance's changing values. An image
+ * (from fmi2DeSerializeFMUstate, or a state whose memory was overwritten) is validated whole
+ * before anything of the instance changes: its format and version, the FMU's GUID, its size
+ * and a checksum of every byte, then the model's own checks of its part. */
+#define STATE_MAGIC 0x70637332u /* "pcs2" */
+#define STATE_VERSION 2u
+#define GUID_BYTES 64
 typedef struct {
-    unsigned magic;
-    unsigned guid_hash;
+    unsigned magic, version;
+    unsigned long long size;     /* bytes of the whole image */
+    unsigned long long checksum; /* FNV-1a (64 bit) of the image, this field taken as 0 */
+    char guid[GUID_BYTES];
     unsigned fmi_state;
     unsigned stepped;
     double next_t;
@@ -64,11 +72,20 @@ typedef struct {
     unsigned char *data;
 } FmuState;
 
-static unsigned guid_hash(void) {
-    const char *p = PC_GUID;
-    unsigned h = 2166136261u;
-    for (; *p; ++p) h = (h ^ (unsigned char)*p) * 16777619u;
+static unsigned long long fnv1a(unsigned long long h, const unsigned char *p, size_t n) {
+    size_t i;
+    for (i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
     return h;
+}
+
+/* The checksum of an image of n bytes (its checksum field taken as 0). */
+static unsigned long long image_checksum(const unsigned char *data, size_t n) {
+    const size_t at = offsetof(StateHeader, checksum), len = sizeof(unsigned long long);
+    static const unsigned char zero[sizeof(unsigned long long)];
+    unsigned long long h = 14695981039346656037ull;
+    h = fnv1a(h, data, at);
+    h = fnv1a(h, zero, len);
+    return fnv1a(h, data + at + len, n - at - len);
 }
 
 static void logf_(Instance *c, fmi2Status status, const char *category, const char *fmt, ...) {
@@ -565,11 +582,13 @@ static size_t state_bytes(const Instance *c) {
     return sizeof(StateHeader) + (c->model ? pc_model_state_size(c->model) : 0);
 }
 
-static void write_state(const Instance *c, unsigned char *out) {
+static void write_state(const Instance *c, unsigned char *out, size_t n) {
     StateHeader hd;
     memset(&hd, 0, sizeof hd);
     hd.magic = STATE_MAGIC;
-    hd.guid_hash = guid_hash();
+    hd.version = STATE_VERSION;
+    hd.size = (unsigned long long)n;
+    strncpy(hd.guid, PC_GUID, sizeof hd.guid - 1);
     hd.fmi_state = (unsigned)c->state;
     hd.stepped = (unsigned)c->stepped;
     hd.next_t = c->next_t;
@@ -578,24 +597,49 @@ static void write_state(const Instance *c, unsigned char *out) {
     memcpy(hd.failure, c->failure, sizeof hd.failure);
     memcpy(out, &hd, sizeof hd);
     if (c->model) pc_model_save(c->model, out + sizeof hd);
+    hd.checksum = image_checksum(out, n);
+    memcpy(out + offsetof(StateHeader, checksum), &hd.checksum, sizeof hd.checksum);
 }
 
-/* Check a state image: 0 and a reason if it is not one of this FMU's. */
+/* Check a state image whole: 0 and a logged reason if it is not an intact state of this FMU
+ * (the model's part is checked by pc_model_load before it changes anything). */
 static int check_state(Instance *c, const char *call, const unsigned char *data, size_t size) {
     StateHeader hd;
+    const char *why = NULL;
     if (!data || size < sizeof hd) {
         logf_(c, fmi2Error, "logStatusError", "%s refused: the state has %lu bytes, not a state of %s", call,
               (unsigned long)size, PC_MODEL_IDENTIFIER);
         return 0;
     }
     memcpy(&hd, data, sizeof hd);
-    if (hd.magic != STATE_MAGIC || hd.guid_hash != guid_hash() || hd.fmi_state > ST_ERROR) {
-        logf_(c, fmi2Error, "logStatusError", "%s refused: not a state of %s (GUID %s)", call, PC_MODEL_IDENTIFIER,
-              PC_GUID);
-        return 0;
+    if (hd.magic != STATE_MAGIC)
+        why = "it is not a state image of a pcosim FMU";
+    else if (hd.version != STATE_VERSION)
+        why = "it is of another state format version";
+    else if (memchr(hd.guid, '\0', sizeof hd.guid) == NULL || strcmp(hd.guid, PC_GUID) != 0)
+        why = "it is a state of another FMU (GUID)";
+    else if (hd.size != (unsigned long long)size)
+        why = "its size is not the one it was saved with (truncated or extended)";
+    else if (hd.checksum != image_checksum(data, size))
+        why = "its checksum does not match: the image is damaged";
+    else if (hd.fmi_state > ST_ERROR || hd.stepped > 1u || (hd.has_model != 0 && hd.has_model != 1) ||
+             !isfinite(hd.next_t) || memchr(hd.failure, '\0', sizeof hd.failure) == NULL)
+        why = "its header holds values this FMU never saves";
+    else if (!hd.has_model && size != sizeof hd)
+        why = "its size does not match its content";
+    if (!why && c->model) { /* an initialised instance keeps its parameters */
+        int k;
+        for (k = 0; k < PC_NR; ++k)
+            if ((pc_r_kind[k] == PC_FIXED || pc_r_kind[k] == PC_TUNABLE) &&
+                memcmp(&hd.r[k], &c->r[k], sizeof(double)) != 0) {
+                logf_(c, fmi2Error, "logStatusError", "%s refused: the state image is one of an instance with "
+                      "parameter '%s' = %.17g; this one has %.17g", call, pc_r_names[k], hd.r[k], c->r[k]);
+                return 0;
+            }
     }
-    if (!hd.has_model && size != sizeof hd) {
-        logf_(c, fmi2Error, "logStatusError", "%s refused: the state's size does not match", call);
+    if (why) {
+        logf_(c, fmi2Error, "logStatusError", "%s refused: the state image (%lu bytes) is not one of %s (GUID %s): %s",
+              call, (unsigned long)size, PC_MODEL_IDENTIFIER, PC_GUID, why);
         return 0;
     }
     return 1;
@@ -622,7 +666,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate) {
         st->data = data;
         st->size = n;
     }
-    write_state(c, st->data);
+    write_state(c, st->data, n);
     *FMUstate = st;
     return fmi2OK;
 }
@@ -637,18 +681,25 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate) {
     if (!check_state(c, "fmi2SetFMUstate", st->data, st->size)) return fmi2Error;
     memcpy(&hd, st->data, sizeof hd);
     if (hd.has_model) {
+        int built = 0;
+        double saved[N_REALS];
         if (!c->model) { /* an instance not initialised yet takes the state of an initialised one */
-            double saved[N_REALS];
             memcpy(saved, c->r, sizeof saved);
             memcpy(c->r, hd.r, sizeof hd.r);
             if (build(c, "fmi2SetFMUstate") != fmi2OK) {
                 memcpy(c->r, saved, sizeof saved);
                 return fmi2Error;
             }
+            built = 1;
         }
         msg[0] = '\0';
-        if (pc_model_load(c->model, st->data + sizeof hd, st->size - sizeof hd, msg) != PC_OK)
+        if (pc_model_load(c->model, st->data + sizeof hd, st->size - sizeof hd, msg) != PC_OK) {
+            if (built) { /* as it was: not initialised */
+                drop_model(c);
+                memcpy(c->r, saved, sizeof saved);
+            }
             return REFUSE(c, "fmi2SetFMUstate", "%s", msg);
+        }
     } else {
         drop_model(c);
     }
