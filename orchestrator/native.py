@@ -225,7 +225,8 @@ def _catenary_data(data: dict) -> tuple[list, list, dict]:
             f"const double pc_z0_span = {_c_double(span)};"]
     fits = {name: {"poles": int(f.model.poles.size), "delay_s": float(f.delay), "max_error": float(f.max_error)}
             for name, f in model.fits.items()}
-    record = {"modes": int(a.size), "points": int(model.n), "offsets_m": [float(d) for d in model.offsets],
+    record = {"modes": int(a.size), "delayed_modes": int(np.count_nonzero(np.asarray(modes["tau"]) > 0)),
+              "points": int(model.n), "offsets_m": [float(d) for d in model.offsets],
               "z0_table": {"points": n_tab, "spacing_m": float(dx), "span_m": float(span)},
               "fits": fits}
     return h, body, record
@@ -295,7 +296,9 @@ def _model_description(ex: NativeExport, sources: list[str]) -> bytes:
         "variableNamingConvention": "flat", "numberOfEventIndicators": "0"})
     cs = ET.SubElement(root, "CoSimulation", {
         "modelIdentifier": ex.identifier, "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "false",
+        # delay lines (the responses between pantographs) hold the inputs of equal steps
+        "canHandleVariableCommunicationStepSize": "false" if ex.record.get("delayed_modes") else "true",
+        "canInterpolateInputs": "false",
         "maxOutputDerivativeOrder": "0", "canRunAsynchronuously": "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canNotUseMemoryManagementFunctions": "false", "canGetAndSetFMUstate": "true",

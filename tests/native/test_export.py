@@ -236,3 +236,17 @@ def test_a_step_the_calling_sequence_does_not_allow_is_fmi2error_and_changes_not
         runs.append(d.reals(["F_contact", "z_head"]))
         d.free()
     assert np.array_equal(runs[0], runs[1])
+
+
+def test_variable_steps_are_declared_only_without_delay_lines(tmp_path, native_single):
+    """With one pantograph the catenary takes steps of any size; with two, its delay lines
+    (the responses between the pantographs) hold the inputs of equal steps, and the model
+    description says so (canHandleVariableCommunicationStepSize = false)."""
+    from fmpy import read_model_description
+
+    from orchestrator.native import export_native
+    one = read_model_description(str(native_single.instance("catenary").fmu))
+    two = read_model_description(str(export_native("CatenaryASM2", {"n_pantographs": 2}, out_dir=tmp_path,
+                                                   compile=False)))
+    assert one.coSimulation.canHandleVariableCommunicationStepSize
+    assert not two.coSimulation.canHandleVariableCommunicationStepSize
