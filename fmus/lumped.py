@@ -62,7 +62,9 @@ class LumpedPantographSlave(StateAndRealIO, Fmi2Slave):
         rows += step_derivative_rows(_PANTOGRAPH_DERIVATIVES[1:], "1", lambda i, j: "d z_head / d z_wire")
         cls.TABLE = rows
         cls.N_MASSES = n
-        add_step_derivatives(cls, _PANTOGRAPH_DERIVATIVES, lambda slave: slave.model.step_jacobian())
+        # the contact stiffness is that of the regime the wire height set makes (0 out of contact)
+        add_step_derivatives(cls, _PANTOGRAPH_DERIVATIVES, lambda slave: slave.model.step_jacobian(),
+                             {_PANTOGRAPH_DERIVATIVES[0][0]: ["z_wire"]})
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

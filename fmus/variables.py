@@ -34,10 +34,12 @@ def step_derivative_rows(entries, unit: str, what) -> list:
              f"effect; the state at its start fixed)", 0.0) for name, i, j in entries]
 
 
-def add_step_derivatives(cls, entries, jacobian) -> None:
+def add_step_derivatives(cls, entries, jacobian, depends: dict | None = None) -> None:
     """Make the outputs ``entries`` ((name, i, j), ...) of FMU class ``cls`` read element
     (i, j) of ``jacobian(slave)`` (the model's :meth:`step_jacobian`, 0 where it has no such
-    element), computed when read and not part of the saved state (derived from it)."""
+    element), computed when read and not part of the saved state (derived from it).
+    ``depends``: the inputs an entry depends on directly (as the contact stiffness on the wire
+    height that makes or breaks contact), by name; none for the others."""
     def prop(i, j):
         def get(self):
             J = jacobian(self) if self.model is not None else None
@@ -46,7 +48,7 @@ def add_step_derivatives(cls, entries, jacobian) -> None:
     for name, i, j in entries:
         setattr(cls, attribute_name(name), prop(i, j))
     cls.STATE_SKIP = tuple(getattr(cls, "STATE_SKIP", ())) + tuple(name for name, _, _ in entries)
-    cls.DEPENDENCIES = {**cls.DEPENDENCIES, **{name: [] for name, _, _ in entries}}
+    cls.DEPENDENCIES = {**cls.DEPENDENCIES, **{name: list((depends or {}).get(name, ())) for name, _, _ in entries}}
 
 
 
