@@ -175,7 +175,11 @@ def _fit_cached(param_tuple, v, L, which, tol):
     path = _store_path((param_tuple, v, L, which, tol))
     fit = _load(path, which) if path is not None and path.is_file() else None
     if fit is None:
-        fit = _fit(param_tuple, v, L, which, tol)
+        # one BLAS thread: the least squares' sums in an order of their own, whatever the
+        # host's thread setting (a fit is ill-conditioned enough to show the difference)
+        from threadpoolctl import threadpool_limits
+        with threadpool_limits(limits=1, user_api="blas"):
+            fit = _fit(param_tuple, v, L, which, tol)
         if path is not None:
             _save(path, fit)
     return fit
