@@ -13,6 +13,8 @@ and delegates.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from pythonfmu import Fmi2Slave
 
@@ -69,6 +71,17 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
         self._extra_state = {}
         self._derived_for = None
 
+    def _design_source(self):
+        """A preset's file in this instance's own resources (the package imported first, by
+        whichever instance, may be another FMU's, whose folder its host may have removed),
+        else the design file named."""
+        from catenary_model.fe.design import DESIGN_DIR, PRESETS
+        if self.design in PRESETS and self.resources:
+            own = Path(self.resources) / DESIGN_DIR.relative_to(DESIGN_DIR.parents[2]) / f"{self.design}.toml"
+            if own.is_file():
+                return own
+        return self.design
+
     def exit_initialization_mode(self):
         from catenary_model.fe import (RECOMMENDED_SPEED_RATIO, assemble, check_mesh_size, check_speed, load_design,
                                        speed_ratio, with_tolerances)
@@ -78,7 +91,7 @@ class CatenaryFE(StateAndRealIO, Fmi2Slave):
             if not self.speed >= 0:
                 raise ValueError(f"parameter 'speed' must be >= 0 m/s (got {self.speed:g})")
             check_mesh_size(self.mesh_size, "parameter 'mesh_size'")
-            design = with_tolerances(load_design(self.design), *(
+            design = with_tolerances(load_design(self._design_source()), *(
                 None if v == _DESIGNS_OWN else v for v in (self.dropper_length_sd, self.dropper_seed)))
             self.fe = assemble(design, mesh_size=self.mesh_size)
             check_speed(self.fe, self.speed, "speed")

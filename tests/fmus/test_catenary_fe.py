@@ -135,3 +135,19 @@ def test_a_first_step_retried_at_another_step_size_starts_from_rest(fmu_dir, sho
     w = first_step(retry=False)
     assert abs(w) < 1e-3  # 10 N more and 17 cm on along the static shape: a fraction of a millimetre
     assert first_step(retry=True) == w
+
+
+def test_simulated_twice_in_one_process_each_instance_reads_its_own_resources(fmu_dir):
+    """fmpy's simulate_fmu twice in one process: each extracts the FMU to a folder of its own
+    and removes it afterwards. The package is imported once, from the first folder; the
+    second instance reads its design preset from its own resources, and gives the same."""
+    import subprocess
+    import sys
+    code = ("import sys\nfrom fmpy import simulate_fmu\nfor k in range(2):\n"
+            "    r = simulate_fmu(sys.argv[1], stop_time=0.01, step_size=1e-3, start_values={'x_start': 5.0})\n"
+            "    print(repr(float(r['z_wire_1'][-1])))\n")
+    done = subprocess.run([sys.executable, "-c", code, str(fmu_dir / "CatenaryFE.fmu")], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    first, second = done.stdout.split()
+    assert first == second and 5.0 < float(first) < 5.6
