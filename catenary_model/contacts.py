@@ -9,7 +9,11 @@ import math
 
 from pcosim_base import ParameterError
 
-__all__ = ["check_offsets", "contact_offsets", "parse_offsets"]
+__all__ = ["check_offsets", "contact_offsets", "parse_offsets", "MAX_OFFSET"]
+
+#: The largest distance [m] of a pantograph ahead of the trailing one (trains are at most a
+#: few hundred metres long; beyond this a value is a slip, not a train).
+MAX_OFFSET = 10_000.0
 
 
 def check_offsets(offsets, name: str = "offsets") -> tuple[float, ...]:
@@ -45,7 +49,8 @@ def parse_offsets(text: str, name: str = "offsets") -> tuple[float, ...]:
 
 def contact_offsets(n_pantographs: int, L: float, offsets: str = "") -> tuple[float, ...]:
     """The offsets of ``n_pantographs`` pantographs: ``offsets`` (text, one per pantograph)
-    when given, else equal spacings ``L`` [m] (one pantograph: (0,))."""
+    when given, else equal spacings ``L`` [m] (one pantograph: (0,)); the leading one at most
+    MAX_OFFSET ahead."""
     n = int(n_pantographs)
     if n < 1 or n != n_pantographs:
         raise ParameterError(f"parameter 'n_pantographs' must be a whole number >= 1 (got {n_pantographs})")
@@ -54,9 +59,12 @@ def contact_offsets(n_pantographs: int, L: float, offsets: str = "") -> tuple[fl
         if len(d) != n:
             raise ParameterError(f"parameter 'offsets' must list {n} distances, one per pantograph, the last 0 "
                                  f"(got {len(d)}: {offsets!r})")
+        if d[0] > MAX_OFFSET:
+            raise ParameterError(f"parameter 'offsets' must be distances of at most {MAX_OFFSET:g} m (got {list(d)})")
         return d
     if n == 1:
         return (0.0,)
-    if not (math.isfinite(L) and L > 0):
-        raise ParameterError(f"parameter 'L' must be > 0 m for {n} pantographs (got {L:g})")
+    if not (math.isfinite(L) and 0 < L and L * (n - 1) <= MAX_OFFSET):
+        raise ParameterError(f"parameter 'L' must be in (0, {MAX_OFFSET / (n - 1):g}] m for {n} pantographs, the "
+                             f"leading one at most {MAX_OFFSET:g} m ahead (got {L:g})")
     return tuple(float(L) * (n - 1 - i) for i in range(n))

@@ -275,6 +275,11 @@ class _Run:
                 stats[role.name]["window_check"] = window_sensitivity(t, data[role.force], data[role.position],
                                                                       ev.start, ev.end, ev.span_length,
                                                                       ev.lowpass_hz, ev.filter, ev.filter_order)
+            mean = stats[role.name].get("mean")
+            if mean is not None and mean < 0:
+                self.warnings.append(f"pantograph '{role.name}': its force '{role.force}' has a negative mean "
+                                     f"({mean:.1f} N) in the evaluation window; a contact force pushes the head "
+                                     "down and is > 0 in contact: is the output's sign the other way?")
         data = data if data is not None else {}
         estimate = self._error_estimate(t, data, stats) if self.companions is not None else None
         summary = self._summary(outcome, t, stats)

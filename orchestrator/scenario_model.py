@@ -138,6 +138,10 @@ class Scenario:
         FMUs' own warnings, logged while they are set up, are added by the run.) The reader's
         notes come first."""
         out = list(self.notes)
+        steps = round(self.run.stop_time / self.run.step)
+        if self.run.record_every > steps:
+            out.append(f"[run] record_every = {self.run.record_every} is more than the run's {steps} steps: only "
+                       "t = 0 is recorded")
         for c in self.connections:
             (si, sv), (ti, tv) = c.split()
             if si == ti:
@@ -227,6 +231,8 @@ def _listing(variables: dict, causality: str) -> str:
 
 #: The longest simulated time a scenario may ask for [s] (a day: a line of 5000 km at 200 km/h).
 MAX_STOP_TIME = 86_400.0
+#: the span lengths [m] the evaluation's window check takes (catenaries span 20 to 100 m or so)
+SPAN_LENGTH_RANGE = (1.0, 1000.0)
 
 
 def _number(v) -> bool:
@@ -283,9 +289,11 @@ def check_evaluation(evaluation: Evaluation) -> Evaluation:
         raise ScenarioError(f"[evaluation] end must be after start ({evaluation.start!r} s) (got {evaluation.end!r})")
     if not 0.1 <= evaluation.lowpass_hz <= 1e4:
         raise ScenarioError(f"[evaluation] lowpass_hz must be in [0.1, 10000] Hz (got {evaluation.lowpass_hz})")
+    lo, hi = SPAN_LENGTH_RANGE
     if evaluation.span_length is not None and not (isinstance(evaluation.span_length, (int, float))
-                                                   and evaluation.span_length > 0):
-        raise ScenarioError(f"[evaluation] span_length must be > 0 m (got {evaluation.span_length!r})")
+                                                   and lo <= evaluation.span_length <= hi):
+        raise ScenarioError(f"[evaluation] span_length must be in [{lo:g}, {hi:g}] m, a catenary's span "
+                            f"(got {evaluation.span_length!r})")
     if evaluation.filter not in FILTERS:
         raise ScenarioError(f"[evaluation] filter must be one of {list(FILTERS)} (got {evaluation.filter!r})")
     lo, hi = FILTER_ORDERS

@@ -15,6 +15,7 @@ from pcosim_base import ParameterError, require_nonnegative, require_positive
 __all__ = [
     "ASM1Parameters",
     "ASM2Parameters",
+    "PARAMETER_LIMITS",
     "SEED_ASM2",
     "support_stiffness_from_vertical_stiffness",
     "vertical_stiffness",
@@ -22,6 +23,20 @@ __all__ = [
     "max_mean_contact_force",
     "kmh_to_ms",
 ]
+
+
+#: The largest value of each string parameter (SI) the models take: far beyond any catenary
+#: (contact wires are tensioned to 10-40 kN, weigh 1-2 kg/m), small enough that the wave
+#: speeds and damping rates stay numbers the closed forms and fits can work with.
+PARAMETER_LIMITS = {"T": (1e6, "N"), "k": (1e7, "N/m^2"), "mu": (1e3, "kg/m"), "alpha": (1e3, "1/s"),
+                    "beta": (1.0, "s"), "c": (1e6, "N s/m^2")}
+
+
+def _below_limits(p) -> None:
+    for name, (high, unit) in PARAMETER_LIMITS.items():
+        value = getattr(p, name, None)
+        if value is not None and not value <= high:
+            raise ParameterError(f"parameter '{name}' must be at most {high:g} {unit} (got {value:g})")
 
 
 @dataclass(frozen=True)
@@ -40,6 +55,7 @@ class ASM2Parameters:
         require_positive("mu", self.mu)
         require_nonnegative("alpha", self.alpha)
         require_nonnegative("beta", self.beta)
+        _below_limits(self)
         if self.alpha == 0.0 and self.beta == 0.0:
             raise ParameterError(
                 "parameters 'alpha' and 'beta' must not both be 0: the steady solution "
@@ -72,6 +88,7 @@ class ASM1Parameters:
         require_positive("k", self.k)
         require_positive("mu", self.mu)
         require_positive("c", self.c)
+        _below_limits(self)
 
     @property
     def beta(self) -> float:

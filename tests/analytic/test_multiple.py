@@ -117,8 +117,13 @@ def test_contact_offsets_of_the_fmu_parameters():
     assert cm.contact_offsets(3, 0.0, "90; 20, 0") == (90.0, 20.0, 0.0)
     with pytest.raises(cm.ParameterError, match=r"^parameter 'offsets' must list 3 distances, one per pantograph"):
         cm.contact_offsets(3, 1.0, "20, 0")
-    with pytest.raises(cm.ParameterError, match=r"^parameter 'L' must be > 0 m for 3 pantographs \(got 0\)$"):
+    with pytest.raises(cm.ParameterError, match=r"^parameter 'L' must be in \(0, 5000\] m for 3 pantographs, the "
+                                                r"leading one at most 10000 m ahead \(got 0\)$"):
         cm.contact_offsets(3, 0.0)
+    with pytest.raises(cm.ParameterError, match=r"^parameter 'L' must be in \(0, 10000\] m .*\(got 1e\+300\)$"):
+        cm.contact_offsets(2, 1e300)
+    with pytest.raises(cm.ParameterError, match=r"^parameter 'offsets' must be distances of at most 10000 m"):
+        cm.contact_offsets(2, 0.0, "1e300, 0")
     with pytest.raises(cm.ParameterError, match=r"^parameter 'Hp' must be one receptance or one per pantograph \(3\)"):
         cm.multiple_contact_forces(1e-3, 10.0, V, (2.0, 1.0, 0.0), SEED, [HP, HP])
 
