@@ -300,11 +300,34 @@ def _check_droppers(design: CatenaryDesign, dpos, length, tension, e=None, sourc
         raise DesignError(f"design '{design.name}': dropper at x = {dpos[j]:g} m would {what}: {reason}")
     if np.any(length <= 0):
         j = int(np.argmin(length))
-        fail(j, f"have length {length[j]:.3f} m", "the messenger lies below the contact wire there")
+        fail(j, f"have length {length[j]:.3f} m", f"the messenger (tension {design.messenger.T:g} N, system height "
+             f"{design.system_height:g} m) lies below the contact wire there: more messenger tension, less weight on "
+             "it or a greater system height lifts it")
     if np.any(tension <= 0):
         j = int(np.argmin(tension))
         fail(j, f"go slack (tension {tension[j]:.1f} N)" if e is not None else f"push ({tension[j]:.1f} N)",
              "the design heights cannot be held by droppers")
+
+
+#: passes of the stitch wires' and the messenger's heights before they are solved for
+_MAX_PASSES = 200
+
+
+def _affine_fixed_point(f, z0: np.ndarray) -> np.ndarray:
+    """The z with f(z) = z of an affine map f (f(z) = A z + b), from f at z0 and at z0 plus
+    each unit vector, refined twice."""
+    b = f(z0)
+    A = np.eye(z0.size) - np.column_stack([f(z0 + e) - b for e in np.eye(z0.size)])
+    z = z0 + np.linalg.solve(A, b - z0)
+    for _ in range(2):  # refined against f itself (A's columns carry the probes' rounding)
+        z = z + np.linalg.solve(A, f(z) - z)
+    return z
+
+
+def _unsettled(design: CatenaryDesign, T_stitch: float, T_messenger: float) -> str:
+    return (f"design '{design.name}': the stitch wires (tension {T_stitch:g} N) and the messenger (tension "
+            f"{T_messenger:g} N) have no one static shape: the heights where the stitch wires hang from the "
+            "messenger are not determined (check both tensions and the stitch wires' length)")
 
 
 def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MESH_SIZE,
@@ -371,23 +394,36 @@ def initial_configuration(design: CatenaryDesign, mesh_size: float = DEFAULT_MES
         tied_m = s_tied = np.zeros(0, dtype=np.int64)
     z_end = np.full(tied_m.size, top)
     m_nodes = np.concatenate([i_drop[direct], tied_m])
-    w_s = None  # no stitch wires
-    for _ in range(100):
-        m_loads = -hang[direct]
+
+    def tie_pass(z_end):
+        """The messenger's (and stitch wires') heights with the stitch wires' ends at ``z_end``."""
+        m_loads, w_s = -hang[direct], None  # no stitch wires
         if sw is not None:
             s_values = np.full(s_fixed.size, top)
             s_values[s_tied] = z_end
             w_s, _, R_s = sb.solve(s_fixed, s_values, s_loads)
             m_loads = np.concatenate([m_loads, -R_s[s_tied]])
         w_m, _, _ = mb.solve(i_sup, np.full(supports.size, top), (m_nodes, m_loads))
+        return w_m, w_s
+
+    # Passes from the ends at the support height settle a usual design in some ten; where they
+    # would not (stitch wires pulling harder than the messenger holds: each pass moves the
+    # ends further), the heights are the fixed point of the affine map one pass is, solved.
+    changes = []
+    while True:
+        w_m, w_s = tie_pass(z_end)
         new = w_m[tied_m]
-        change = float(np.max(np.abs(new - z_end), initial=0.0))
+        changes.append(float(np.max(np.abs(new - z_end), initial=0.0)))
         z_end = new
-        if change < 1e-11:
+        if changes[-1] < 1e-11:
             break
-    else:
-        raise DesignError(f"design '{design.name}': the stitch wires and the messenger do not settle "
-                          "to one static shape")
+        if len(changes) == _MAX_PASSES or (len(changes) > 8 and not changes[-1] < 0.5 * changes[-9]):
+            # slower than halving in 8 passes: solved, from the support height
+            z_end = _affine_fixed_point(lambda z: tie_pass(z)[0][tied_m], np.full(tied_m.size, top))
+            w_m, w_s = tie_pass(z_end)
+            if not np.max(np.abs(w_m[tied_m] - z_end), initial=0.0) < 1e-9:
+                raise DesignError(_unsettled(design, stitch.T, mw.T))
+            break
 
     def carrier_height(w_m, w_s):
         z = np.empty(dpos.size)

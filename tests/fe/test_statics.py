@@ -69,7 +69,8 @@ def test_design_heights_hold_at_supports_and_droppers(seed):
 
 def test_a_messenger_too_low_is_refused():
     d = load_design("seed")
-    with pytest.raises(DesignError, match="messenger lies below the contact wire"):
+    with pytest.raises(DesignError, match=r"the messenger \(tension 15750 N, system height 0\.05 m\) lies below the "
+                                          "contact wire there"):
         initial_configuration(replace(d, system_height=0.05))
 
 
@@ -92,3 +93,35 @@ def test_stitch_wires_hang_from_the_sagging_messenger(tmp_path):
     assert names == ["wires.csv", "stitch_wires.csv", "droppers.csv"]
     d = np.loadtxt(tmp_path / "droppers.csv", delimiter=",", skiprows=1)
     assert d.shape == (conf.dropper_x.size, 3) and np.all(d[:, 2] > 0)
+
+
+def _stitch_ends_on_the_messenger(conf):
+    for xs, zs in conf.stitch_shapes:
+        for xe, ze in ((xs[0], zs[0]), (xs[-1], zs[-1])):
+            i = int(np.argmin(np.abs(conf.x - xe)))
+            assert ze == pytest.approx(conf.z_messenger[i], abs=1e-9)
+
+
+def test_the_stitch_wires_ends_are_solved_for_where_passes_would_not_settle(monkeypatch):
+    """Passes of the stitch wires' and the messenger's heights settle only while the stitch
+    wires pull less than the messenger holds; past that (a stitch wire of 35 kN on a 15.75 kN
+    messenger: each pass moves the ends 2.2 times as far) the heights are the fixed point of
+    the affine map a pass is, solved. Where both work they agree (to 1e-9 m), and the solved
+    shape has every stitch wire's end on the messenger."""
+    import catenary_model.fe.statics as st
+    d = replace(load_design("seed"), spans=4)
+    passes = initial_configuration(d)
+    monkeypatch.setattr(st, "_MAX_PASSES", 2)  # solved at once
+    solved = initial_configuration(d)
+    assert np.max(np.abs(solved.z_messenger - passes.z_messenger)) < 1e-9
+    monkeypatch.undo()
+    taut = initial_configuration(replace(d, stitch_wire=replace(d.stitch_wire, T=35_000.0)))
+    _stitch_ends_on_the_messenger(taut)
+    assert np.all(taut.dropper_tension > 0)
+
+
+def test_a_slack_messenger_is_named_with_its_tension():
+    d = replace(load_design("seed"), spans=4)
+    with pytest.raises(DesignError, match=r"the messenger \(tension 1000 N, system height 1\.4 m\) lies below the "
+                                          r"contact wire there: more messenger tension"):
+        initial_configuration(replace(d, messenger=replace(d.messenger, T=1000.0)))
