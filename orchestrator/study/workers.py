@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import os
 import signal
+import time
 from collections import deque
 from multiprocessing.connection import wait
 
@@ -151,16 +152,31 @@ class LocalWorkers:
         self._cancelled = True
 
     def close(self, timeout: float, now: bool) -> None:
-        """End the workers: told to stop once idle, or, ``now``, terminated (killed after
-        ``timeout``)."""
+        """End the workers: told to stop once idle, or, ``now``, terminated (SIGTERM: a
+        running case ends between FMU calls; what it still sends is read and dropped, so that
+        it is not held up writing), killed after ``timeout``."""
+        for w in self._workers:  # told first: a worker whose case SIGTERM ended then reads it
+            try:
+                w.conn.send(None)
+            except OSError:
+                pass
+            if now and w.process.is_alive():
+                w.process.terminate()
+        deadline = time.monotonic() + timeout
+        alive = [w for w in self._workers if w.process.is_alive()]
+        read = {id(w) for w in alive}  # the workers whose pipe may still bring something
+        while alive and time.monotonic() < deadline:
+            ready = wait([w.conn for w in alive if id(w) in read] + [w.process.sentinel for w in alive],
+                         timeout=deadline - time.monotonic())
+            for w in alive:
+                if id(w) in read and w.conn in ready:
+                    try:
+                        w.conn.recv()
+                    except (EOFError, OSError):
+                        read.discard(id(w))
+            alive = [w for w in alive if w.process.is_alive()]
         for w in self._workers:
-            if not now and w.process.is_alive():
-                try:
-                    w.conn.send(None)
-                except OSError:
-                    pass
-                w.process.join(timeout)
-            w.stop(timeout)
+            w.stop(0)
 
 
 def _death(code) -> str:
