@@ -203,6 +203,8 @@ CASES: list[Case] = [
     native("separation 1e300", ("n_pantographs=2", "L=1e300"), "parameter 'L' must be in (0, 10000] m"),
     native("offsets 1e300", ("n_pantographs=2", "offsets=1e300,0"), "'offsets' must be distances of at most 10000 m"),
     native("damping 1e9", ("alpha=1e9",), "parameter 'alpha' must be at most 1000 1/s (got 1e+09)"),
+    native("density 1e9", ("mu=1e9",), "parameter 'mu' must be at most 1000 kg/m (got 1e+09)"),
+    native("speed below 0", ("speed=-5",), "parameter 'speed' must be > 0 m/s (got -5)"),
     # -- study files: bounded in time and memory (counted before any case is made) ---------------
     study("range step of the smallest double", _vary("catenary.speed", "range = { start = 250, stop = 300, step = 5e-324 }",
                                                      "km/h"),
