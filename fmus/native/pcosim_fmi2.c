@@ -627,6 +627,11 @@ static int check_state(Instance *c, const char *call, const unsigned char *data,
         why = "its header holds values this FMU never saves";
     else if (!hd.has_model && size != sizeof hd)
         why = "its size does not match its content";
+    else {
+        int k;
+        for (k = 0; k < N_REALS && !why; ++k)
+            if (!isfinite(hd.r[k])) why = "a value in it is not finite";
+    }
     if (!why && c->model) { /* an initialised instance keeps its parameters */
         int k;
         for (k = 0; k < PC_NR; ++k)

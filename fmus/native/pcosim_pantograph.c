@@ -571,6 +571,12 @@ int pc_model_load(PcModel *m, const unsigned char *in, size_t size, char *msg)
             return PC_REFUSED;
         }
     }
+    for (j = 0; j < NA; ++j) {
+        if (!isfinite(st.X[j])) {
+            put_msg(msg, "the state is damaged: a value in it is not finite");
+            return PC_REFUSED;
+        }
+    }
     if ((st.contact != 0 && st.contact != 1) || (st.stepped != 0 && st.stepped != 1) || st.X[NA - 1] != 1.0
         || !isfinite(st.z_wire0) || !isfinite(st.prev) || !isfinite(st.prev2) || !isfinite(st.time)
         || !(st.ratio > 0.0 && isfinite(st.ratio)) || !(st.n_steps >= 0.0 && isfinite(st.n_steps))
