@@ -49,7 +49,7 @@ _DEPENDENCIES = {n: [] for n in CATENARY_POINT_OUTPUTS}
 class CatenaryASM2(StateAndRealIO, Fmi2Slave):
     TABLE = _TABLE
     DEPENDENCIES = _DEPENDENCIES
-    # steps of any size with one pantograph; with more, the delay lines refuse a changed step
+    # steps of any size: with several pantographs the delay lines keep their samples' times once the step changes
     author = "pcosim"
     description = "ASM2 catenary (string on a visco-elastic layer, Kelvin-Voigt damping) for 1 to 8 moving pantographs"
 

@@ -132,7 +132,7 @@ class ASM2Realization(TimeStepper):
         Target relative error of the fitted receptances over 0.5-20 Hz.
     """
 
-    _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h", "_last_ratio")
+    _state_attrs = ("x", "_xu", "_xd", "_buf", "_pos", "h", "_last_ratio", "_ht", "_hu", "_dd_newest")
     _mutable_state = ("_buf",)
 
     def __init__(self, params: ASM2Parameters, v: float, n_pantographs: int = 1,
@@ -200,6 +200,7 @@ class ASM2Realization(TimeStepper):
         self._buf = np.zeros(0)
         self._xu = self._xd = np.zeros(0, dtype=complex)
         self._pos = 0
+        self._ht = self._hu = self._dd_newest = None  # the timed history, once the step has changed
         self._inputs = Fm.copy()
         self._prev_inputs = Fm.copy()
         self._prev2_inputs = Fm.copy()
@@ -247,6 +248,10 @@ class ASM2Realization(TimeStepper):
         self._Wd = (self._out[~und][None, :] == np.arange(n_out)[:, None]).astype(float)
         self._cu, self._cd = self._c[und], self._c[~und]
         self._xu, self._xd = self.x[und].copy(), self.x[~und].copy()
+        groups = {}  # the delayed states by the force that drives them and their delay
+        for r, i in enumerate(self._dl):
+            groups.setdefault((int(self._inp[i]), float(self._tau[i])), []).append(r)
+        self._groups = [(c, tau, np.array(rows)) for (c, tau), rows in groups.items()]
 
     def modes(self) -> dict:
         """The realisation as independent complex modes, for another implementation of this
@@ -266,11 +271,13 @@ class ASM2Realization(TimeStepper):
         if self.h is None:
             return np.zeros((n, n))
         rho = self._last_ratio
-        if self._jac_for == (self.h, rho):
+        if self._jac_for == (self.h, rho) and self._ht is None:
             return self._jac
         Au = self._undelayed(self.h, rho)[1]
         D = self._Wu @ (self._cu[:, None] * Au[:, :n]).real
-        if self._dl.size:
+        if self._ht is not None:
+            D = D + self._dd_newest
+        elif self._dl.size:
             newest = np.flatnonzero(self._lags == 0)
             Dd = self._Wd @ (self._cd[:, None] * self._Ad[:, newest]).real
             for col, k in zip(Dd.T, newest):
@@ -313,23 +320,70 @@ class ASM2Realization(TimeStepper):
                 raise ParameterError("the step size must be fixed before stepping on")
             self._set_step(h)
         if abs(h - self.h) > 1e-9 * self.h:
-            if self._dl.size:
-                raise ParameterError(
-                    f"the ASM2 realisation with delayed responses (several pantographs) was set up for steps of "
-                    f"{self.h:g} s (got {h:g} s): its delay lines hold the inputs of equal steps, so the step "
-                    f"cannot change")
+            if self._dl.size and self._ht is None:
+                self._to_timed()
             self.h = h
         u_new = self._inputs
         U = np.concatenate((u_new, self._prev_inputs, self._prev2_inputs))
         self._last_ratio = self.step_ratio(h)
         Eu, Au = self._undelayed(self.h, self._last_ratio)
         self._xu = Eu * self._xu + Au @ U
-        if self._dl.size:
+        if self._ht is not None:
+            self._timed_step(h, u_new)
+        elif self._dl.size:
             pos = self._pos = (self._pos + 1) % self._nbuf
             buf = self._buf
             buf[self._write + pos] = u_new  # newest sample: lag 0
             u = buf[self._bases + (pos - self._lags) % self._nbuf]
             self._xd = self._Ed * self._xd + self._Ad @ u
+
+    # -- delay lines of changing steps: a history of samples with their times ------------------
+
+    def _to_timed(self) -> None:
+        """From the ring of equal steps to a history with times (relative to now, <= 0)."""
+        nbuf = self._nbuf
+        lagged = self._buf.reshape(self.n, nbuf)[:, (self._pos - np.arange(nbuf)) % nbuf]  # [:, j]: j steps back
+        self._ht = -np.arange(nbuf)[::-1] * self.h
+        self._hu = lagged[:, ::-1].copy()
+
+    def _timed_step(self, h: float, u_new) -> None:
+        """The delayed states over a step of h: each mode's input, F(t - tau), is the hold's
+        interpolant of the history (the sample at a piece's end held over it, or the line or
+        parabola through the samples at and before it), integrated exactly piece by piece."""
+        T = np.append(self._ht, h)  # times from the step's start
+        Uh = np.concatenate([self._hu, np.asarray(u_new, float)[:, None]], axis=1)
+        deg = {"zoh": 0, "foh": 1, "quadratic": 2}[self.hold]
+        newest = np.zeros((self.n, self.n))
+        xd = self._xd.copy()  # a saved state may hold the array
+        for c, tau, rows in self._groups:
+            idx = self._dl[rows]
+            a = self._a[idx]
+            acc = np.zeros(a.size, dtype=complex)
+            w_new = np.zeros(a.size, dtype=complex)
+            lo_t, hi_t = -tau, h - tau  # the window of history times
+            if lo_t < T[0]:  # before the oldest sample: it, constant
+                acc += _piece(a, h, 0.0, min(T[0], hi_t) + tau, 1.0) * Uh[c, 0]
+            first = max(int(np.searchsorted(T, lo_t, side="right")), 1)
+            for i in range(first, T.size):
+                if T[i - 1] >= hi_t:
+                    break
+                s0, s1 = max(T[i - 1], lo_t) + tau, min(T[i], hi_t) + tau
+                nodes = list(range(max(i - deg, 0), i + 1)) if deg else [i]
+                if deg == 0:
+                    ws = [_piece(a, h, s0, s1, 1.0)]
+                else:
+                    ws = _lagrange_piece(a, h, s0, s1, [T[j] + tau for j in nodes])
+                for j, w in zip(nodes, ws):
+                    acc += w * Uh[c, j]
+                    if j == T.size - 1:
+                        w_new += w
+            xd[rows] = np.exp(a * h) * xd[rows] + acc
+            for o in range(self.n):
+                sel = self._out[idx] == o
+                newest[o, c] += float((self._c[idx][sel] * w_new[sel]).real.sum())
+        self._xd, self._dd_newest = xd, newest
+        keep = max(int(np.searchsorted(T, h - max(tau for _, tau, _ in self._groups))) - 3, 0)
+        self._ht, self._hu = T[keep:] - h, Uh[:, keep:]
 
     def outputs(self) -> np.ndarray:
         if self.h is None:  # not stepped yet: the steady state

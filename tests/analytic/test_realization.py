@@ -152,12 +152,42 @@ def test_steps_of_any_size_integrate_a_held_polynomial_exactly(hold, p):
         np.testing.assert_allclose(y, ends[0][1], rtol=1e-10)
 
 
-def test_a_step_change_with_delayed_responses_refused():
-    """Two pantographs: the delay lines hold the inputs of equal steps."""
-    R = ASM2Realization(SEED, 300 / 3.6, 2, 200.0, h=1e-3)
-    R.step(1e-3)
-    with pytest.raises(cm.ParameterError, match="cannot change"):
+def test_steps_of_any_size_with_delayed_responses():
+    """Two pantographs: once the step changes the delay lines keep each sample's time and the
+    delayed responses integrate the hold's pieces exactly, so for forces linear in time (which
+    the first-order and quadratic holds represent exactly) steps of 1, 0.5, 2 and 0.8 ms give
+    the outputs of steady 1 ms steps to rounding (1e-12 of the largest; 3e-14 measured); a
+    state of the timed history, restored twice, continues the same way both times."""
+    def F(t):
+        return np.array([150 + 30 * t, 140 - 20 * t])
+
+    for hold in ("foh", "quadratic"):
+        runs = []
+        for plan in ([(1e-3, 1.2)], [(1e-3, 0.3), (0.5e-3, 0.5), (2e-3, 0.8), (0.8e-3, 1.2)]):
+            R = ASM2Realization(SEED, 300 / 3.6, offsets=(40.0, 0.0), mean_forces=(150.0, 140.0), hold=hold)
+            t = 0.0
+            for h, end in plan:
+                for _ in range(round((end - t) / h)):
+                    t += h
+                    R.set_inputs(F(t))
+                    R.step(h)
+                if end == 0.5:
+                    saved, t_saved = R.get_state(), t
+            runs.append(R.outputs())
+        assert np.abs(runs[1] - runs[0]).max() < 1e-12 * np.abs(runs[0]).max()
+    R.set_state(saved)  # before the 2 ms steps, restored after the 0.8 ms ones
+    t = t_saved
+    for _ in range(150):
+        t += 2e-3
+        R.set_inputs(F(t))
         R.step(2e-3)
+    again = R.outputs()
+    R.set_state(saved)
+    for _ in range(150):
+        t_saved += 2e-3
+        R.set_inputs(F(t_saved))
+        R.step(2e-3)
+    assert np.array_equal(R.outputs(), again)
 
 
 def test_speed_above_wave_speed_refused():

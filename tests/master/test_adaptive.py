@@ -47,15 +47,23 @@ def test_the_adaptive_result_agrees_with_a_fine_fixed_step(runs):
     assert s_a == pytest.approx(s_f, rel=5e-3)
 
 
-def test_an_fmu_that_cannot_change_its_step_refuses_it_clearly(fmu_dir):
-    """CatenaryASM2 with two pantographs (delay lines of equal steps): the first changed step
-    fails with the reason, what was computed kept."""
-    sc = load_scenario(SCENARIO_DIR / "asm2_double.toml").with_run(
-        stop_time=1.0, algorithm="adaptive", error_estimate=False).with_evaluation(start=0.5)
-    res = run_scenario(sc, build_dir=fmu_dir, progress=False, write_plots=False)
-    assert res.outcome.status == "failed"
-    assert "instance 'catenary'" in res.outcome.message and "cannot change" in res.outcome.message
-    assert res.time.size >= 2  # the steps before it are kept
+def test_two_pantographs_on_the_asm2_catenary_take_steps_of_any_size(fmu_dir):
+    """CatenaryASM2 with two pantographs: once the step changes, its delay lines keep each
+    sample's time and each delayed response integrates the hold's pieces exactly; adaptive
+    runs to the end with rejected steps (states restored across step changes), each
+    pantograph's sigma within 1 % of iterative coupling at a fixed 0.25 ms (measured: +0.5 %
+    leading, +0.1 % trailing; the fixed-step runs themselves move the leading sigma by 2 %
+    from 1 ms to 0.25 ms in this 1 s window)."""
+    sc = load_scenario(SCENARIO_DIR / "asm2_double.toml").with_run(stop_time=2.0, error_estimate=False) \
+        .with_evaluation(start=1.0)
+    adaptive = run_scenario(sc.with_run(algorithm="adaptive", error_tolerance=1e-4), build_dir=fmu_dir,
+                            progress=False, write_plots=False)
+    fixed = run_scenario(sc.with_run(step=0.00025), build_dir=fmu_dir, progress=False, write_plots=False)
+    assert adaptive.outcome.status == "completed", adaptive.outcome.message
+    assert adaptive.summary["adaptive"]["rejected_steps"] >= 1
+    assert np.unique(np.round(np.diff(adaptive.time), 9)).size > 10
+    for name, st in fixed.summary["pantographs"].items():
+        assert adaptive.summary["pantographs"][name]["std"] == pytest.approx(st["std"], rel=1e-2)
 
 
 def test_bad_settings_are_refused_in_one_line():
