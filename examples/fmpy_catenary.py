@@ -10,7 +10,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from fmpy import simulate_fmu
+from fmpy import read_model_description, simulate_fmu
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -25,8 +25,12 @@ def main() -> None:
     step, F_mean = 1e-3, 157.3
     t = np.arange(0.0, args.stop_time + step / 2, step)
     F = F_mean + 10.0 * np.sin(2 * np.pi * 2.0 * t)
-    force = np.array(list(zip(t, F, F)),  # one pantograph: F_contact_2 is not used
-                     dtype=[("time", np.float64), ("F_contact_1", np.float64), ("F_contact_2", np.float64)])
+    # fmpy wants a signal for every input: the FMU has a force input per pantograph slot, and
+    # with one pantograph (n_pantographs = 1) only F_contact_1 acts; the others are given the
+    # same force, which acts nowhere
+    inputs = [v.name for v in read_model_description(str(fmu)).modelVariables if v.causality == "input"]
+    force = np.array([(ti,) + (Fi,) * len(inputs) for ti, Fi in zip(t, F)],
+                     dtype=[("time", np.float64)] + [(name, np.float64) for name in inputs])
     result = simulate_fmu(str(fmu), stop_time=args.stop_time, step_size=step, output_interval=step, input=force,
                           start_values={"speed": 300 / 3.6, "F_mean": F_mean, "z0_harmonics": "7:3.0,8:2.5"},
                           output=["z_wire_1", "w_1", "x_1"])

@@ -1,4 +1,5 @@
-"""The scripts in examples/ run as a user runs them (each in a process of its own, short)."""
+"""The scripts in examples/ run as a user runs them (each in a process of its own, short),
+and make no noise: no warning for pantograph slots a system does not use."""
 import re
 import subprocess
 import sys
@@ -12,8 +13,10 @@ EXAMPLES = REPO_ROOT / "examples"
 
 
 def _run(script: str, *args):
-    return subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True, text=True,
                           timeout=600, cwd=str(REPO_ROOT))
+    assert "warning" not in (done.stdout + done.stderr).lower(), done.stdout + done.stderr
+    return done
 
 
 def test_fmpy_drives_the_catenary_fmu_alone(fmu_dir):
