@@ -294,37 +294,6 @@ def test_an_ssp_archive_as_the_base(tmp_path, fmu_dir):
 
 
 @pytest.mark.slow
-def test_ctrl_c_on_local_processes_keeps_the_finished_cases(tmp_path, fmu_dir):
-    """SIGINT to the command's whole process group (what Ctrl-C in a terminal does: the
-    client and its 2 worker processes) once a case has finished: exit 130, no traceback, the
-    finished case kept, the cases not started marked 'not run'."""
-    import os
-    import signal
-    import time as _time
-
-    p = _study(tmp_path, 'base = "base.toml"\n[[vary]]\nname = "run.stop_time"\n'
-                         'values = [1.0, 1.5, 400.0, 400.0, 400.0, 400.0]\n')
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "orchestrator.apps.cli", "study", str(p), "--out", str(out),
-                             "--jobs", "2", "--build-dir", str(fmu_dir), "--no-progress"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
-    try:
-        deadline = _time.monotonic() + 300
-        while _time.monotonic() < deadline and proc.poll() is None and not (
-                (out / "cases").is_dir() and any((c / "summary.json").exists() for c in (out / "cases").iterdir())):
-            _time.sleep(0.05)  # polling for the first finished case, not a fixed wait
-        os.killpg(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 130, err
-    assert "Traceback" not in err and "the finished ones kept" in err
-    status = [r["status"] for r in _table(out)]
-    assert "completed" in status[:2] and status.count("not run") >= 3  # the first to finish: either short case
-    assert set(status) <= {"completed", "interrupted", "not run"}
-
-
 def test_local_workers_fork_only_a_single_threaded_client():
     """Local workers are forked from a client that runs one thread (a consistent copy, no
     imports to repeat) and spawned from one that runs more."""

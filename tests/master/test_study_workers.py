@@ -144,3 +144,22 @@ def test_ctrl_c_on_a_dask_local_cluster_shows_pcosim_lines_only(tmp_path, fmu_di
     assert proc.returncode == 130, err
     assert err.strip() and all(line.startswith("pcosim: ") for line in err.splitlines()), err
     assert "completed" in [r["status"] for r in _table(out)]
+
+
+def test_ctrl_c_on_local_processes_keeps_the_finished_cases(tmp_path, fmu_dir):
+    """SIGINT to the command's whole process group (what Ctrl-C in a terminal does: the
+    client and its 2 worker processes) once a case has finished: exit 130, no traceback, the
+    finished case kept, the cases not started marked 'not run'."""
+    proc, out = _start(tmp_path, fmu_dir, "1.0, 1.5, 400.0, 400.0, 400.0, 400.0", "--jobs", "2")
+    try:
+        _wait(lambda: _first_case_done(out) or proc.poll() is not None, "a finished case")
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "the finished ones kept" in err
+    status = [r["status"] for r in _table(out)]
+    assert "completed" in status[:2] and status.count("not run") >= 3  # the first to finish: either short case
+    assert set(status) <= {"completed", "interrupted", "not run"}
